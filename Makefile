@@ -38,8 +38,8 @@ VALIDS   = $(patsubst tests/%.c,build/%,$(wildcard tests/validate_*.c))
 all: lce.h $(DRIVERS) $(EXAMPLES)
 
 # lce.h is assembled from src/ (one author per section); the result is committed.
-lce.h: $(wildcard src/*.h) tools/amalgamate.sh
-	@sh tools/amalgamate.sh
+
+
 
 bin/%: drivers/%.c lce.h | bin
 	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)

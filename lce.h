@@ -357,29 +357,8 @@ LCEDEF lce_result lce_newton_polish(lce_objective_fn fn, void *ctx, int n, doubl
 
 /* ======================================================================================
    6. LAMINATES: first-order (rank-1) and second-order (rank-2) twins, SI "Relaxation"
-   A rank-1 laminate of an average deformation L is l = (f, n_theta, n_phi, m_phi, s):
-     m  = (cos n_theta, sin n_theta cos n_phi, sin n_theta sin n_phi)          (twin-plane normal,
-                                                                               current frame)
-     a^ = cos m_phi (0, -sin n_phi, cos n_phi)
-        + sin m_phi (-sin n_theta, cos n_theta cos n_phi, cos n_theta sin n_phi)  (shear direction)
-     L1 = S((1-f) s a^, m) L,  L2 = S(-f s a^, m) L,  S(g, m) = I + g (x) m,
-   so f L1 + (1-f) L2 = L, L1 - L2 = s a^ (x) L^T m (rank one) and det L1 = det L2 = det L.
-   NOTE: the SI prints the first entry of the second vector of a^ as "-sin n_phi"; that vector
-   is not perpendicular to m (a^.m = cos n_theta (sin n_theta - sin n_phi)), so the shears would
-   change volume. We use -sin n_theta = d m / d n_theta, which makes a^ a unit vector in the
-   plane perpendicular to m, as the SI's text requires ("a perpendicular to m").
-   Energy of the laminate: f W(L1) + (1-f) W(L2). Second order (15 parameters, l2 | l11 | l12):
-     L1 = S2a L, L2 = S2b L (from l2), L11 = S11a L1, L12 = S11b L1 (from l11),
-     L21 = S12a L2, L22 = S12b L2 (from l12),
-     E = f2 (f11 W(L11) + (1-f11) W(L12)) + (1-f2) (f12 W(L21) + (1-f12) W(L22)).
-   Gradients are exact (chain rule through P = dW/dF), derived afresh (the SI's printed ones
-   have typos):  with k = L^T m, g = s a^, D = P1 - P2 and Pbar = f P1 + (1-f) P2,
-     dE/df = W1 - W2 - g . (Pbar k),   dE/dg = f (1-f) D k,   dE/dm = f (1-f) L D^T g,
-   then through m(n_theta, n_phi) and g = s a^(n_theta, n_phi, m_phi). For rank 2, the inner
-   laminates enter the outer formula through their energies and dE_inner/dL_inner.
-   The PK1 stress of a laminate (SI "Computation of the stress") is the volume average of the
-   variants' stresses; it equals dE/dL at a stationary point of E in l.
-   The inner energy is any lce_law_eval_fn (W_NI via lce_lam_ni_fn, or a table).
+   Rank-1 and rank-2 laminates of an average deformation L: parameters l, variants, energies
+   with exact gradients, and the volume-average stress. Method: implementation section 6.
    ====================================================================================== */
 
 /* parameters of W_NI for lce_lam_ni_fn (ctx) */
@@ -420,55 +399,9 @@ LCEDEF int lce_lam2_order(const double L[9], const double l[15], double tol, dou
 
 /* ======================================================================================
    7. INVARIANTS AND TABLES of the relaxed energies W_R1, W_R2 (SI "Relaxation", "Stress")
-   INVARIANTS. For an isochoric F (det F = 1) with ordered stretches L1 <= L2 <= L3 (singular
-     values) and right stretch axes v1, v2, v3 (reference frame), n0 = x:
-       theta = angle between n0 and the plane (v1, v3) = asin |n0.v2|           in [0, pi/2]
-       phi   = angle between v1 and the projection of n0 on that plane
-             = atan2(|n0.v3|, |n0.v1|), phi := 0 when theta = pi/2            in [0, pi/2]
-     The admissible L1 for a given L3 is [L3^-2, L3^-1/2] (L2 = 1/(L1 L3) in [L1, L3]); the table
-     uses the normalised coordinate
-       t = log(L1 / L3^-2) / log(L3^-1/2 / L3^-2) = log(L1 L3^2) / (1.5 log L3)      in [0, 1]
-     (t = 0: L2 = L3, t = 1: L1 = L2; at L3 = 1 every t is the identity, we take t = 1/2).
-     The SI's test deformation is Lt = L1 u1(x)u1 + L2 u2(x)u2 + L3 u3(x)u3 with
-       u1 = (cos th cos ph, -sin ph, sin th cos ph), u2 = (-sin th, 0, cos th),
-       u3 = (-cos th sin ph, -cos ph, -sin th sin ph)   (right-handed: u1 x u2 = u3),
-     and F = R1 Lt R2 with R1, R2 proper rotations, R2 n0 = +-n0 (the sign ambiguities
-     u_i -> -u_i are absorbed into R1, R2; using n0 -> -n0 when the parity of the signs would
-     need a reflection). Every energy here is invariant under F -> Q1 F Q2 for rotations Q1 and
-     rotations Q2 with Q2 n0 = +-n0, hence W(F) = W(Lt) and P(F) = R1 P(Lt) R2.
-     For another n0 the table (built for x) is used through a rotation Q with Q x = n0:
-     W_n0(F) = W_x(F Q), P_n0(F) = P_x(F Q) Q^T.
-     Degenerate cases: equal stretches leave the frame free inside the eigenspace; whatever frame
-     the SVD picks gives the same Lt up to a rotation that the energy does not see. F = I: L3 = 1
-     (the table's L3 = 1 slice is filled with one value, its stress made transversely isotropic,
-     so the stress at I is the same whatever frame the invariants pick).
-   TABLES. A grid n[0] x n[1] x n[2] x n[3] over (t, L3, theta, phi) in [0,1] x [1, l3_max] x
-     [0, pi/2]^2 (default 11 x 31 x 11 x 11, l3_max = 4). Per point: energy W(Lt), PK1 P(Lt) as
-     the volume average of the variants' W_NI stresses (SI "Computation of the stress"), the
-     microstructure l (15 values; order 1 tables use the first 5) in the frame of Lt, and the
-     order (0 none, 1 rank-1 laminate, 2 rank-2 twin).
-   BUILD ROUTES. LCE_TAB_FAST (default): per point, `starts1` random rank-1 CG runs, the best
-     embedded as a rank-2 twin (f2 = 1) plus `starts` random 15-parameter CG runs (and, with
-     opt.seed_table, the rank-1 table's own microstructure), a Newton polish; then propagation
-     sweeps: every point re-runs CG from the microstructures of its 8 axis neighbours (read from a
-     snapshot taken at the start of the sweep, so the result does not depend on the thread count),
-     until a sweep improves nothing. LCE_TAB_PAPER: the SI's steps: for W_R1 simulated annealing
-     over D = [0,1] x [0,pi] x [0,2pi]^2 x [0, s_max], CG from it and from `paper_starts` spread
-     starts, propagation; for W_R2 the same 5-parameter search on the interpolated W_R1 (its
-     stress as the gradient; W_NI outside the R1 table), then the assembled 15-parameter guess
-     (l2, l1(L1), l1(L2)) and the final 15-parameter CG with analytic gradients (plus the R2
-     propagation sweeps unless max_sweeps = 0). Every CG respects 0 <= f <= 1 by projection.
-     Point i's random numbers come from lce_rng_split(seed, i): thread-count independent.
-   INTERPOLATION. Tensor-product Catmull-Rom cubic (default) or multilinear, over the four axes.
-     theta and phi use the mirror symmetries w(-th) = w(th), w(pi - th) = w(th) (same for phi):
-     ghost nodes are mirror images (stress components pick up the signs of the reflection of the
-     SI frame: theta = 0: diag(1,1,-1), theta = pi/2: diag(-1,1,1), phi: diag(1,-1,1)); t and
-     L3 use linear extrapolation for the ghost node. The microstructure reported is the one of
-     the nearest grid point, rotated into the frame of F (angles are not interpolated).
-   OUT OF RANGE (L3 > l3_max, or not isochoric within 1e-6): policy LCE_TAB_OOR_EXACT (default):
-     exact re-minimisation seeded from the nearest grid points; LCE_TAB_OOR_NI: the unrelaxed
-     W_NI; LCE_TAB_OOR_CLAMP: the table at L3 = l3_max (cheap, not an energy of F). Each
-     occurrence increments a counter (OpenMP-atomic; lce_tab_out_of_range).
+   The relaxed energies W_R1, W_R2 tabulated over the invariants (t, L3, theta, phi) of an
+   isochoric F: build, save/load, interpolated and exactly re-minimised evaluation. Method,
+   grid, interpolation and out-of-range policy: implementation section 7.
    ====================================================================================== */
 
 /* ---- invariants ------------------------------------------------------------------------ */
@@ -624,87 +557,10 @@ LCEDEF lce_result lce_tab_material(lce_material_t *m, const lce_table_t *t, int 
 /* ======================================================================================
    8. FINITE ELEMENTS: a periodic slab of constant-strain tetrahedra (SI "Finite element
       minimization"), damped Newtonian dynamics and FIRE, scenes, VTK and checkpoints
-   ======================================================================================
-   MESH. The slab Lx x Ly x Lz occupies -Lz < z < 0 in the reference state. It has nx x ny x nz
-     nodes: node (i, j, k) sits at X = (i hx, j hy, -Lz + k hz) with hx = Lx/nx, hy = Ly/ny
-     (periodic in x and y: node nx is node 0) and hz = Lz/(nz-1). Index i + nx (j + ny k).
-     Layer k = 0 (z = -Lz) is clamped; the top k = nz-1 is free (or clamped: clamp_top).
-     The current position is x = Fbar X + u with u periodic; Fbar = I (default) keeps the
-     in-plane period fixed, any other Fbar imposes a macroscopic deformation (patch tests).
-   SPLIT. Each cuboid (i, j, k) is cut into the 6 tetrahedra of a Kuhn (Freudenthal) split:
-     the 6 monotone paths along the edges from a start corner to the opposite corner, one per
-     order of the three axes. The start corner is (sx, sy, 0) with sx = i mod 2, sy = j mod 2
-     (LCE_FEM_SPLIT_MIRRORED, the default): the cuboids alternate between the four mirror
-     images of the split, so the mesh is its own mirror image under x -> -x and under y -> -y
-     (up to a one-cell shift) and favours neither +theta nor -theta. Whatever sx(i), sy(j) are,
-     faces between cuboids match (the diagonal of an x-face depends only on sy(j), of a y-face
-     only on sx(i), of a z-face on both, and these are shared only by cuboids with the same
-     values), so the mesh is conforming across the periodic seams for odd or even nx, ny.
-     With odd nx (ny) the mirror symmetry is exact up to one seam column (row) of repeated
-     parity. LCE_FEM_SPLIT_KUHN uses start corner (0,0,0) everywhere: a biased reference mesh.
-     Tetrahedron t = 6 cell + p, cell = i + nx (j + ny k), p the axis order (xyz, xzy, yxz,
-     yzx, zxy, zyx). All tets have V0 = hx hy hz / 6.
-   ELEMENTS. F = Ds Dm^-1 = Fbar + sum_a u_a (x) g_a (g_a = grad N_a, axis-aligned for these
-     tets, so each column of F is one difference quotient along the path), energy V0 W(F),
-     nodal force f_a = -dE/du_a = -V0 P g_a, P = lce_law_pk1. NH and NH-spont use an inlined
-     kernel (same formulas, checked against lce_law_pk1 in tests) with J^-1/3 by a short
-     series plus Halley steps (2 ulp) instead of pow/cbrt; other laws go through lce_law_pk1
-     (so R1/R2/USER tables plug in unchanged).
-   KERNELS. The inlined kernels work per cuboid on its 12 edges: each edge is one step along
-     an axis, its difference quotient (Fbar column included) is a column of F of every tet
-     that contains the edge (F = [X Y Z] is assembled, never multiplied: cof F = [Y x Z, Z x X,
-     X x Y]), and the force of a tet is V0 w_d P e_d on its path edges, so the P columns are
-     summed per edge and each edge passes its sum to its two corners (no 3x3 products, 12 edge
-     differences for 6 tets). NH / NH-spont (with GNU C: gcc, clang) run two cuboids of a row
-     at once, one per lane of a 2-double vector (SSE2), lane by lane the scalar kernel's
-     operations in its order, so the result equals the scalar kernel's (tested; the last
-     cuboid of an odd row and other compilers use the scalar kernel). W_NI runs the six tets
-     of a cuboid in three phases so their long dependency chains (sqrt, cos(acos(r)/3),
-     division) overlap, with cos(acos(r)/3) by a fit plus a Halley step instead of libm. The
-     nodal volumes are a separate sweep (it must finish before any pressure is known); it
-     costs ~4-5 ns per tet of the ~20. Measured per tet on one thread, 60x60x16 nodes, quiet
-     machine (make bench; shared cores: up to +25% under load), gcc 12 / clang 14: NH-spont
-     nodal J 20 / 18 ns, element J 15 / 14 ns (the scalar kernel: 30 ns nodal); W_NI nodal
-     91 / 83 ns, element 86 / 79 ns. Before this layout: 43, 31 and 160-195 ns.
-   VOLUMETRIC TERM. With bulk B > 0 the wrapper W(F J^-1/3) + B/2 (J-1)^2 (SI (S3)) is split:
-     the isochoric part per element, the bulk part on nodes (LCE_FEM_VOL_NODAL, default, as in
-     the paper's code of Tallinen et al.): E_vol = sum_n V0_n B/2 (J_n - 1)^2 with the nodal
-     volume change J_n = V_n / V0_n, V_n = sum of V_t/4 over the node's tets. Its force is
-     exactly -dE/du (pressure B (mean J_n of the tet's nodes - 1) cof F per tet). One volume
-     constraint per node instead of six per cuboid: constant-strain tets do not lock. With
-     LCE_FEM_VOL_ELEMENT (B/2 (J-1)^2 per tet) the B = 100 mu slab locks: the plane-strain
-     crease mesh 40x1x21 stays flat up to lambda_s = 3.1, while the nodal form creases at ~2.3
-     (Biot: 2.24). Homogeneous states, patch tests and energies of uniform F are identical.
-   PARALLEL ASSEMBLY. Rows of cuboids (fixed j, k) are coloured by (k mod 2, j mod 2; a third
-     y-colour for the last row when ny is odd); rows of one colour share no node, a row is
-     done by one thread in order of i, and the colours are done in a fixed order. Every nodal
-     sum is therefore formed in the same order for any thread count: results are bitwise
-     independent of the number of threads (tested for 1, 2, 3). Energies are summed per row,
-     then in row order. Cost: up to 6 colour barriers per pass (two passes with nodal J), which
-     hurts when the cores are shared with other jobs; meshes under 20000 tets run on one thread.
-   DYNAMICS. Lumped masses m_a = rho sum V0/4 over the tets at a. Symplectic Euler:
-       v += dt (f/m - gamma v);  u += dt v     (SI: "damped Newtonian dynamics").
-     Stable step dt = c h sqrt(rho / (B + 4 mu_eff / 3)), h = min(hx, hy, hz), mu_eff =
-     mu max(lambda_s, lambda_s^-2) (the stiffest shear modulus of the laws here); default
-     c = 0.5 (FIRE grows its step up to fire_dtmax = 1.6 times this, c = 0.8). Measured
-     stability limit of the undamped integrator on this mesh: c = 1.0 (unstable at 1.1;
-     make bench, section 5).
-     Default damping gamma = 2 omega_1, omega_1 = pi/(2 Lz) sqrt(mu_eff/rho) (the lowest
-     shear mode of the clamped slab: critical damping of the slowest mode).
-     FIRE (Bitzek et al. 2006, with the FIRE 2.0 half-step back on P < 0) reaches the same
-     equilibria with adaptive step and damping. Measured (make bench, plane-strain 30x1x31):
-     relaxing from the reference state FIRE needs 3.1-3.7x fewer steps than damped dynamics
-     (same E/V to 1e-14); but in the creased state (2.42 -> 2.5) it needs ~100000 steps where
-     damped dynamics needs ~3500, so damped dynamics is the library default; conversely FIRE
-     grows a crease out of a flat, noisy state ~5x faster. lce-fem's "solver = auto" (default)
-     therefore uses FIRE for a stage that starts flat and damped dynamics once patterned.
-     Near an instability the flat state is a saddle with tiny forces: use a small ftol (1e-8)
-     and a perturbation of a few % of hz, or the solver stops on the saddle.
-     Converged when max_a |f_a| / (mu hbar^2) < ftol (hbar = (hx hy hz)^1/3: a residual stress
-     in units of mu) and kinetic energy / (mu V) < ketol.
-   FAILURE. J <= 0 or a non-finite energy in any tetrahedron: the routine returns
-     LCE_ERR_INVERTED / LCE_ERR_NAN, fills fem->fail (lowest failing tet index, its cuboid,
-     nodes, J) and, in lce_fem_relax, steps the nodes back to the last good state. */
+   A periodic slab of constant-strain tetrahedra, clamped below, free (or clamped) above:
+   mesh, energy and forces, damped dynamics and FIRE, surface analysis, VTK and checkpoints.
+   Mesh layout, kernels, volumetric term, time step and solvers: implementation section 8.
+   ====================================================================================== */
 
 typedef enum lce_fem_split { LCE_FEM_SPLIT_MIRRORED = 0, LCE_FEM_SPLIT_KUHN = 1 } lce_fem_split;
 typedef enum lce_fem_method { LCE_FEM_FIRE = 0, LCE_FEM_DAMPED = 1 } lce_fem_method;
@@ -900,72 +756,9 @@ LCEDEF lce_result lce_fem_scene_load(lce_fem_scene_t *s, const char *path, char 
 
 /* ======================================================================================
    9. LINEAR STABILITY OF THE HALF-SPACE (Biot-type surface instability), SI "Linear stability"
-   --------------------------------------------------------------------------------------
-   Phases, as in the paper (main text around Fig. 5(a)):
-     (a) base state  F0 = I + gamma z (x) z  with the free-top condition P(F0) z = 0;
-     (b) incremental moduli  A_ijkl = d2W / dF_ij dF_kl  at F0, by central differences of PK1;
-     (c) half-space modes  u = v exp(k q z) exp(i k x'),  x' = cos(theta) x + sin(theta) y,
-         z < 0 the body, k > 0 the wavenumber;
-     (d) the energy of the decaying solutions as a Hermitian form: negative = unstable.
-
-   Index convention (the library's, SECTION "CONVENTIONS OF THE API"): F_ij = delta_ij + du_i/dX_j,
-   moduli stored A[27 i + 9 j + 3 k + l] = d2W/dF_ij dF_kl (i, j, k, l = 0, 1, 2 for x, y, z).
-   Incremental equilibrium  d/dX_j (A_ijkl du_k/dX_l) = 0,  free top  A_i3kl du_k/dX_l = 0  (z = 0).
-
-   Derivation (tensor form). With the gradient direction g = i e' + q e_z, e' = (cos t, sin t, 0),
-   du_i/dX_j = k g_j u_i, so equilibrium is  M(q) v = (q^2 A2 + q A1 + A0) v = 0  with
-       A2_ik = A_i3k3 (=: T),   A1 = i (R + R^T),  R_ik = A_ijk3 e'_j,   A0 = -Q,  Q_ik = A_ijkl e'_j e'_l.
-   The scaled traction on z = const, t = (1/k) A_i3kl du_k/dX_l = (i R^T + q T) v, obeys t' = Q U - i R U'
-   (' = d/d(kz)), so the state xi = (U, t) solves the 6x6 first-order pencil
-       C xi = q B xi,   B = [[T, 0], [i R, I]],   C = [[-i R^T, I], [Q, 0]],
-   regular even when T is singular (vanishing moduli): B singular just gives infinite roots q.
-   Decaying modes have Re q > 0. Energy (Clapeyron: the volume integral of the quadratic energy of
-   an equilibrium field equals half the surface work): per unit area, for u = Re(U e^{i k x'}),
-       E/area = (k/4) Re(U0^H t0),
-   so on the decaying solutions t0 = Z U0 with the surface impedance Z (Hermitian), and
-       E/area = (k/4) U0^H Z U0.
-   Z contains no k (every k scales out of M(q), and out of t), so the sign of the energy, and
-   stability, is independent of k; the energy itself is proportional to k (lce_stab_energy_k
-   checks it by the volume integral at any k). Any basis of mode amplitudes c (U0 = X c) gives the
-   form c^H X^H Y c, congruent to Z: by Sylvester's law of inertia its signs, hence stability, do
-   not depend on how modes are normalised; the sizes of the eigenvalues do.
-
-   Robust numerics: no eigenvectors are used for the impedance. The pencil is shifted and inverted,
-   K = (C - s B)^-1 B (eigenvalues w = 1 / (q - s); infinite q <-> w = 0), reduced to complex Schur
-   form by shifted QR, reordered with the decaying eigenvalues first (Givens swaps), and the first m
-   Schur vectors [X; Y] are an orthonormal basis of the decaying invariant subspace, however
-   repeated or defective the roots (the isotropic half-space has q = 1 three times, with a Jordan
-   block). Z is then the Hermitian form X^H Y expressed in an orthonormal basis of range(X).
-
-   Two normalisations of the smallest eigenvalue (the driver prints which one):
-     LCE_STAB_NORM_IMPEDANCE  eigenvalues of Z [units of A, i.e. of mu]: energy per unit area per
-                              unit k for unit surface displacement, (k/4) |U0|^2 lambda. Invariant.
-     LCE_STAB_NORM_PAPER      the Supplement's: each decaying mode v_n e^{q_n k z} with its
-                              z-component normalised to 1 (real part sin(k x'), in-plane parts
-                              c_h x' + c_g y' times cos(k x')), energy per wavelength at k = 1,
-                              E = 1/2 int_0^2pi int_-inf^0 A du du dz dx', and the eigenvalues of its
-                              Hessian d2E/dc_n dc_m (complex amplitudes allowed: a Hermitian form).
-                              Needs individual eigenvectors: ill-posed at repeated roots (flagged).
-   Vanishing moduli and degenerate cases (tolerances relative to max|A|):
-     - eigenvalues of T = A_i3k3 and of Q below 1e-10 are exact zeros (so FD noise of a zero
-       modulus cannot fake a loss of ellipticity);
-     - roots with |q| > 1e5 are infinite (removed); |Re q| <= 1e-6 max(1,|q|) are marginal (not
-       decaying; |q| > 1e-5 among them: a real bulk wave, info.elliptic = 0);
-     - a direction n with T n = (R+R^T) n = Q n = 0 (all of u.n's moduli vanish, e.g. u_y at
-       theta = 0 in the relaxed LCE) is split off before the pencil is built;
-     - the form also spans the limit directions that the finite roots miss: boundary layers
-       (q -> infinity, n in ker T, traction -i R n), slow modes (q -> 0+, n in ker Q, traction
-       i R^T n) and the split-off directions (traction i R^T n). Their self-energy is zero, so they
-       are marginal, never unstable, and Z is the limit of the regular impedance as the vanishing
-       moduli -> 0+ (measured: |dZ| = O(sqrt(modulus)));
-     - a singular pencil (det M(q) = 0 for all q: a continuum of zero-energy fields, which the
-       exactly re-minimised relaxed LCE has: A_2121 = A_3131 = A_2323 = A_3232 = A_2332 = 0) is
-       regularised as the limit f -> 1- of a neo-Hookean mixture (lce_stab_eval).
-   Index reading of the Supplement's equations: EL(1)-(3) contract W^{13,13} with the x-derivative in
-   the z-equation, i.e. they read Lambda_rc = delta_rc + du_c/dX_r, while the listed moduli satisfy
-   the free-top condition only as d2W/dF_ij dF_kl. lce_stab_moduli_paper(.., transpose = 1) and the
-   driver's --transpose 1 reproduce the Supplement's numbers; transpose = 0 is the consistent one
-   (validated by the antiplane impedance mu lambda_s of NH-spont at theta = pi/2, tests).
+   Base state, incremental moduli, and the surface impedance of the decaying modes of a
+   half-space at an oblique wave vector; sweeps and threshold searches. Derivation, index
+   reading of the Supplement and tolerances: implementation section 9.
    ====================================================================================== */
 
 typedef enum lce_stab_norm {
@@ -1193,7 +986,10 @@ LCEDEF lce_result lce_png_write_field(const char *path, int w, int h, const doub
 #ifdef LCE_IMPLEMENTATION
 #ifndef LCE__IMPLEMENTATION_DONE
 #define LCE__IMPLEMENTATION_DONE
-/* ---- 1. config, results, random numbers -------------------------------------------- */
+
+/* ======================================================================================
+   1. CONFIG, RESULTS, RANDOM NUMBERS
+   ====================================================================================== */
 #include <math.h>
 #include <string.h>
 #include <stdlib.h>
@@ -1278,7 +1074,10 @@ LCEDEF void lce_rng_split(lce_rng_t *out, uint64_t seed, uint64_t k)
     uint64_t x = seed ^ (0xD1B54A32D192ED03ull * (k + 1));
     lce_rng_seed(out, lce__splitmix64(&x));
 }
-/* ---- 2. 3x3 algebra ------------------------------------------------------------------ */
+
+/* ======================================================================================
+   2. 3x3 ALGEBRA
+   ====================================================================================== */
 LCEDEF void lce_m3_identity(double o[9])
 {
     int i;
@@ -1456,7 +1255,12 @@ LCEDEF int lce_m3_isfinite(const double a[9])
     for (i = 0; i < 9; i++) if (!(a[i] - a[i] == 0.0)) return 0;
     return 1;
 }
-/* ---- 3. symmetric eigen-solver --------------------------------------------------------- */
+
+/* ======================================================================================
+   3. EIGEN-SOLVERS: symmetric 3x3 (Jacobi, analytic), SVD and polar; complex Schur and LU
+   ====================================================================================== */
+
+/* ---- symmetric 3x3 ------------------------------------------------------------------------ */
 
 /* Sort eigenpairs ascending and make V a rotation (det +1). */
 static void lce__eig_sort(double w[3], double V[9])
@@ -1728,7 +1532,280 @@ LCEDEF lce_result lce_polar(const double F[9], double R[9], double Us[9])
     lce_m3_mul_nt(Us, D, V);
     return r;
 }
-/* ---- 4. energies and stresses ---------------------------------------------------------- */
+
+/* ---- complex arithmetic, Schur form, LU and Hermitian eigen-solver (used by section 9) ---- */
+
+/* Small complex arithmetic (a struct, so the header stays valid C++ and C89-compatible in spirit). */
+typedef struct lce__cx { double re, im; } lce__cx;
+static lce__cx lce__c(double re, double im) { lce__cx z; z.re = re; z.im = im; return z; }
+static lce__cx lce__cadd(lce__cx a, lce__cx b) { return lce__c(a.re + b.re, a.im + b.im); }
+static lce__cx lce__csub(lce__cx a, lce__cx b) { return lce__c(a.re - b.re, a.im - b.im); }
+static lce__cx lce__cmul(lce__cx a, lce__cx b)
+{
+    return lce__c(a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re);
+}
+static lce__cx lce__cconj(lce__cx a) { return lce__c(a.re, -a.im); }
+static lce__cx lce__cmulc(lce__cx a, lce__cx b) /* conj(a) b */
+{
+    return lce__c(a.re * b.re + a.im * b.im, a.re * b.im - a.im * b.re);
+}
+static lce__cx lce__cscl(lce__cx a, double s) { return lce__c(a.re * s, a.im * s); }
+static double lce__cabs(lce__cx a) { return hypot(a.re, a.im); }
+static lce__cx lce__cdiv(lce__cx a, lce__cx b) /* Smith's algorithm */
+{
+    double r, d;
+    if (fabs(b.re) >= fabs(b.im)) {
+        if (b.re == 0.0) return lce__c(a.re / 0.0, a.im / 0.0);
+        r = b.im / b.re; d = b.re + r * b.im;
+        return lce__c((a.re + a.im * r) / d, (a.im - a.re * r) / d);
+    }
+    r = b.re / b.im; d = b.im + r * b.re;
+    return lce__c((a.re * r + a.im) / d, (a.im * r - a.re) / d);
+}
+static lce__cx lce__csqrt(lce__cx a)
+{
+    double m = lce__cabs(a), x, y;
+    if (m == 0.0) return lce__c(0, 0);
+    x = sqrt(0.5 * (m + fabs(a.re)));
+    y = 0.5 * a.im / x;
+    if (a.re >= 0) return lce__c(x, y);
+    return lce__c(fabs(y), a.im >= 0 ? x : -x);
+}
+
+#define LCE__SN 6 /* the first-order system size */
+
+/* Givens G = [[c, s], [-conj s, c]] (c real) with G (x, y)^T = (r, 0)^T. */
+static void lce__cgivens(lce__cx x, lce__cx y, double *c, lce__cx *s)
+{
+    double ax = lce__cabs(x), ay = lce__cabs(y), rho;
+    if (ay == 0.0) { *c = 1.0; *s = lce__c(0, 0); return; }
+    if (ax == 0.0) { *c = 0.0; *s = lce__cscl(lce__cconj(y), 1.0 / ay); return; }
+    rho = hypot(ax, ay);
+    *c = ax / rho;
+    *s = lce__cscl(lce__cmul(lce__cscl(x, 1.0 / ax), lce__cconj(y)), 1.0 / rho);
+}
+/* rows r, r+1 of the n x n matrix H (columns j0..n-1) <- G rows */
+static void lce__crot_rows(lce__cx *H, int n, int r, int j0, double c, lce__cx s)
+{
+    int j;
+    for (j = j0; j < n; j++) {
+        lce__cx h1 = H[r * n + j], h2 = H[(r + 1) * n + j];
+        H[r * n + j] = lce__cadd(lce__cscl(h1, c), lce__cmul(s, h2));
+        H[(r + 1) * n + j] = lce__csub(lce__cscl(h2, c), lce__cmul(lce__cconj(s), h1));
+    }
+}
+/* columns r, r+1 (rows 0..i1-1) <- times G^H */
+static void lce__crot_cols(lce__cx *H, int n, int r, int i1, double c, lce__cx s)
+{
+    int i;
+    for (i = 0; i < i1; i++) {
+        lce__cx h1 = H[i * n + r], h2 = H[i * n + r + 1];
+        H[i * n + r] = lce__cadd(lce__cscl(h1, c), lce__cmul(h2, lce__cconj(s)));
+        H[i * n + r + 1] = lce__csub(lce__cscl(h2, c), lce__cmul(h1, s));
+    }
+}
+
+/* Complex Schur form H = Z T Z^H of an n x n matrix (n <= 8): Householder Hessenberg reduction, then
+   single-shift QR with Wilkinson shifts (exceptional shifts at 10 and 20 stalled iterations).
+   H is overwritten by T (upper triangular), Z (n x n) receives the unitary Schur vectors. */
+static lce_result lce__cschur(lce__cx *H, lce__cx *Z, int n, int *iters)
+{
+    int i, j, k, hi, l, it = 0, stall = 0;
+    double nrm = 0;
+    for (i = 0; i < n * n; i++) nrm = fmax(nrm, lce__cabs(H[i]));
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) Z[i * n + j] = lce__c(i == j, 0);
+    if (iters) *iters = 0;
+    if (nrm == 0.0) return LCE_OK;
+    /* Hessenberg reduction by Householder reflections P = I - 2 v v^H */
+    for (k = 0; k < n - 2; k++) {
+        lce__cx v[8], alpha, x0 = H[(k + 1) * n + k];
+        double xn = 0, vn = 0, ax0;
+        for (i = k + 1; i < n; i++) xn += H[i * n + k].re * H[i * n + k].re + H[i * n + k].im * H[i * n + k].im;
+        xn = sqrt(xn);
+        if (xn <= 1e-300) continue;
+        ax0 = lce__cabs(x0);
+        alpha = ax0 > 0 ? lce__cscl(x0, -xn / ax0) : lce__c(-xn, 0);
+        for (i = k + 1; i < n; i++) v[i] = H[i * n + k];
+        v[k + 1] = lce__csub(v[k + 1], alpha);
+        for (i = k + 1; i < n; i++) vn += v[i].re * v[i].re + v[i].im * v[i].im;
+        vn = sqrt(vn);
+        if (vn <= 1e-300) continue;
+        for (i = k + 1; i < n; i++) v[i] = lce__cscl(v[i], 1.0 / vn);
+        for (j = 0; j < n; j++) { /* H <- P H */
+            lce__cx s = lce__c(0, 0);
+            for (i = k + 1; i < n; i++) s = lce__cadd(s, lce__cmulc(v[i], H[i * n + j]));
+            for (i = k + 1; i < n; i++) H[i * n + j] = lce__csub(H[i * n + j], lce__cscl(lce__cmul(v[i], s), 2.0));
+        }
+        for (i = 0; i < n; i++) { /* H <- H P, Z <- Z P */
+            lce__cx s = lce__c(0, 0), t = lce__c(0, 0);
+            for (j = k + 1; j < n; j++) {
+                s = lce__cadd(s, lce__cmul(H[i * n + j], v[j]));
+                t = lce__cadd(t, lce__cmul(Z[i * n + j], v[j]));
+            }
+            for (j = k + 1; j < n; j++) {
+                H[i * n + j] = lce__csub(H[i * n + j], lce__cscl(lce__cmul(s, lce__cconj(v[j])), 2.0));
+                Z[i * n + j] = lce__csub(Z[i * n + j], lce__cscl(lce__cmul(t, lce__cconj(v[j])), 2.0));
+            }
+        }
+        for (i = k + 2; i < n; i++) H[i * n + k] = lce__c(0, 0);
+    }
+    /* shifted QR on the active window [l, hi] */
+    hi = n - 1;
+    while (hi > 0) {
+        double cs[8]; lce__cx sn[8], mu;
+        for (l = hi; l > 0; l--) {
+            double sub = lce__cabs(H[l * n + l - 1]);
+            double dia = lce__cabs(H[(l - 1) * n + l - 1]) + lce__cabs(H[l * n + l]);
+            if (sub <= DBL_EPSILON * (dia > 0 ? dia : nrm) || sub <= 1e-300) { H[l * n + l - 1] = lce__c(0, 0); break; }
+        }
+        if (l == hi) { hi--; stall = 0; continue; }
+        if (++it > 60 * n) { if (iters) *iters = it; return LCE_ERR_NOCONV; }
+        stall++;
+        {
+            lce__cx a = H[(hi - 1) * n + hi - 1], b = H[(hi - 1) * n + hi], c = H[hi * n + hi - 1],
+                    d = H[hi * n + hi];
+            if (stall == 10 || stall == 20) { /* exceptional shift */
+                mu = lce__cadd(d, lce__c(0.75 * lce__cabs(c), 0.43 * lce__cabs(c)));
+            } else {
+                lce__cx hm = lce__cscl(lce__csub(a, d), 0.5);
+                lce__cx disc = lce__csqrt(lce__cadd(lce__cmul(hm, hm), lce__cmul(b, c)));
+                lce__cx m1 = lce__cadd(lce__cscl(lce__cadd(a, d), 0.5), disc);
+                lce__cx m2 = lce__csub(lce__cscl(lce__cadd(a, d), 0.5), disc);
+                mu = lce__cabs(lce__csub(m1, d)) < lce__cabs(lce__csub(m2, d)) ? m1 : m2;
+            }
+        }
+        for (i = l; i <= hi; i++) H[i * n + i] = lce__csub(H[i * n + i], mu);
+        for (k = l; k < hi; k++) {
+            lce__cgivens(H[k * n + k], H[(k + 1) * n + k], &cs[k], &sn[k]);
+            lce__crot_rows(H, n, k, k, cs[k], sn[k]);
+            H[(k + 1) * n + k] = lce__c(0, 0);
+        }
+        for (k = l; k < hi; k++) {
+            lce__crot_cols(H, n, k, (k + 2 <= hi ? k + 2 : hi) + 1, cs[k], sn[k]);
+            lce__crot_cols(Z, n, k, n, cs[k], sn[k]);
+        }
+        for (i = l; i <= hi; i++) H[i * n + i] = lce__cadd(H[i * n + i], mu);
+    }
+    for (i = 1; i < n; i++) /* exact triangle */
+        for (j = 0; j < i; j++) H[i * n + j] = lce__c(0, 0);
+    if (iters) *iters = it;
+    return LCE_OK;
+}
+
+/* Swap diagonal entries k, k+1 of the upper-triangular T (Givens with first column along the
+   eigenvector (t_k,k+1, t_k+1,k+1 - t_kk) of the lower entry), updating the Schur vectors Z. */
+static void lce__cschur_swap(lce__cx *T, lce__cx *Z, int n, int k)
+{
+    double c; lce__cx s;
+    lce__cx x = T[k * n + k + 1], y = lce__csub(T[(k + 1) * n + k + 1], T[k * n + k]);
+    if (lce__cabs(x) == 0.0 && lce__cabs(y) == 0.0) return;
+    lce__cgivens(x, y, &c, &s);
+    lce__crot_rows(T, n, k, k, c, s);
+    lce__crot_cols(T, n, k, k + 2, c, s);
+    lce__crot_cols(Z, n, k, n, c, s);
+    T[(k + 1) * n + k] = lce__c(0, 0);
+}
+
+/* LU with partial pivoting of the n x n complex matrix K (in place); piv[n]; returns min/max |u_ii|. */
+static double lce__clu(lce__cx *K, int n, int *piv)
+{
+    int i, j, k;
+    double umin = 1e300, umax = 0;
+    for (k = 0; k < n; k++) {
+        int p = k;
+        double best = lce__cabs(K[k * n + k]);
+        for (i = k + 1; i < n; i++)
+            if (lce__cabs(K[i * n + k]) > best) { best = lce__cabs(K[i * n + k]); p = i; }
+        piv[k] = p;
+        if (p != k)
+            for (j = 0; j < n; j++) { lce__cx t = K[k * n + j]; K[k * n + j] = K[p * n + j]; K[p * n + j] = t; }
+        if (best == 0.0) { umin = 0; continue; }
+        for (i = k + 1; i < n; i++) {
+            lce__cx f = lce__cdiv(K[i * n + k], K[k * n + k]);
+            K[i * n + k] = f;
+            for (j = k + 1; j < n; j++) K[i * n + j] = lce__csub(K[i * n + j], lce__cmul(f, K[k * n + j]));
+        }
+        umin = fmin(umin, best); umax = fmax(umax, best);
+    }
+    return umax > 0 ? umin / umax : 0;
+}
+static void lce__clu_solve(const lce__cx *K, int n, const int *piv, lce__cx *b)
+{
+    int i, j;
+    for (i = 0; i < n; i++) {
+        lce__cx t;
+        if (piv[i] != i) { t = b[i]; b[i] = b[piv[i]]; b[piv[i]] = t; }
+    }
+    for (i = 1; i < n; i++)
+        for (j = 0; j < i; j++) b[i] = lce__csub(b[i], lce__cmul(K[i * n + j], b[j]));
+    for (i = n - 1; i >= 0; i--) {
+        for (j = i + 1; j < n; j++) b[i] = lce__csub(b[i], lce__cmul(K[i * n + j], b[j]));
+        b[i] = lce__cdiv(b[i], K[i * n + i]);
+    }
+}
+
+/* Eigenvalues (ascending) and vectors (columns of V) of an n x n Hermitian matrix, n <= 6, by
+   cyclic complex Jacobi: each rotation first removes the phase of h_pq, then is a real Jacobi
+   rotation. H is destroyed. V may be NULL. */
+static void lce__cherm_eig(lce__cx *H, int n, double *w, lce__cx *V)
+{
+    int sweep, p, q, i, j;
+    lce__cx Vl[36];
+    lce__cx *Vv = V ? V : Vl;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) Vv[i * n + j] = lce__c(i == j, 0);
+    for (i = 0; i < n; i++) H[i * n + i].im = 0;
+    for (sweep = 0; sweep < 60; sweep++) {
+        double off = 0, dia = 0;
+        for (p = 0; p < n; p++) {
+            dia += H[p * n + p].re * H[p * n + p].re;
+            for (q = p + 1; q < n; q++) off += lce__cabs(H[p * n + q]) * lce__cabs(H[p * n + q]);
+        }
+        if (off <= 1e-34 * dia || off == 0.0) break;
+        for (p = 0; p < n; p++)
+            for (q = p + 1; q < n; q++) {
+                lce__cx g = H[p * n + q], e, upp, upq, uqp, uqq;
+                double ag = lce__cabs(g), a, b, zeta, t, c, s;
+                if (ag <= 1e-300) continue;
+                e = lce__cscl(g, 1.0 / ag);
+                a = H[p * n + p].re; b = H[q * n + q].re;
+                zeta = (b - a) / (2.0 * ag);
+                t = (zeta >= 0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                c = 1.0 / sqrt(1.0 + t * t); s = t * c;
+                /* U = D P, D = diag(1, conj e) on (p, q), P = [[c, s], [-s, c]] */
+                upp = lce__c(c, 0); upq = lce__c(s, 0);
+                uqp = lce__cscl(lce__cconj(e), -s); uqq = lce__cscl(lce__cconj(e), c);
+                for (i = 0; i < n; i++) { /* H <- H U, V <- V U */
+                    lce__cx hp = H[i * n + p], hq = H[i * n + q], vp = Vv[i * n + p], vq = Vv[i * n + q];
+                    H[i * n + p] = lce__cadd(lce__cmul(hp, upp), lce__cmul(hq, uqp));
+                    H[i * n + q] = lce__cadd(lce__cmul(hp, upq), lce__cmul(hq, uqq));
+                    Vv[i * n + p] = lce__cadd(lce__cmul(vp, upp), lce__cmul(vq, uqp));
+                    Vv[i * n + q] = lce__cadd(lce__cmul(vp, upq), lce__cmul(vq, uqq));
+                }
+                for (j = 0; j < n; j++) { /* H <- U^H H */
+                    lce__cx hp = H[p * n + j], hq = H[q * n + j];
+                    H[p * n + j] = lce__cadd(lce__cmulc(upp, hp), lce__cmulc(uqp, hq));
+                    H[q * n + j] = lce__cadd(lce__cmulc(upq, hp), lce__cmulc(uqq, hq));
+                }
+                H[p * n + q] = lce__c(0, 0); H[q * n + p] = lce__c(0, 0);
+                H[p * n + p].im = 0; H[q * n + q].im = 0;
+            }
+    }
+    for (i = 0; i < n; i++) w[i] = H[i * n + i].re;
+    for (i = 1; i < n; i++) { /* insertion sort, vectors along */
+        for (j = i; j > 0 && w[j - 1] > w[j]; j--) {
+            double t = w[j]; int r;
+            w[j] = w[j - 1]; w[j - 1] = t;
+            for (r = 0; r < n; r++) { lce__cx v = Vv[r * n + j]; Vv[r * n + j] = Vv[r * n + j - 1]; Vv[r * n + j - 1] = v; }
+        }
+    }
+}
+
+
+/* ======================================================================================
+   4. ENERGIES AND STRESSES
+   ====================================================================================== */
 
 LCEDEF lce_material_t lce_material_default(lce_law_kind law)
 {
@@ -1953,7 +2030,10 @@ LCEDEF void lce_law_cauchy(double sigma[9], const double P[9], const double F[9]
     lce_m3_mul_nt(sigma, P, F);
     lce_m3_scale(sigma, sigma, 1.0 / J);
 }
-/* ---- 5. optimisers ----------------------------------------------------------------------- */
+
+/* ======================================================================================
+   5. OPTIMISERS: nonlinear conjugate gradients, simulated annealing, Newton polish
+   ====================================================================================== */
 LCEDEF lce_cg_options_t lce_cg_options_default(void)
 {
     lce_cg_options_t o;
@@ -2435,7 +2515,35 @@ LCEDEF lce_result lce_newton_polish(lce_objective_fn fn, void *ctx, int n, doubl
     if (stats) *stats = st;
     return st.converged ? LCE_OK : LCE_ERR_NOCONV;
 }
-/* ---- 6. laminates ------------------------------------------------------------------------ */
+
+/* ======================================================================================
+   6. LAMINATES (SI "Relaxation")
+   ====================================================================================== */
+/* METHOD
+   A rank-1 laminate of an average deformation L is l = (f, n_theta, n_phi, m_phi, s):
+     m  = (cos n_theta, sin n_theta cos n_phi, sin n_theta sin n_phi)          (twin-plane normal,
+                                                                               current frame)
+     a^ = cos m_phi (0, -sin n_phi, cos n_phi)
+        + sin m_phi (-sin n_theta, cos n_theta cos n_phi, cos n_theta sin n_phi)  (shear direction)
+     L1 = S((1-f) s a^, m) L,  L2 = S(-f s a^, m) L,  S(g, m) = I + g (x) m,
+   so f L1 + (1-f) L2 = L, L1 - L2 = s a^ (x) L^T m (rank one) and det L1 = det L2 = det L.
+   NOTE: the SI prints the first entry of the second vector of a^ as "-sin n_phi"; that vector
+   is not perpendicular to m (a^.m = cos n_theta (sin n_theta - sin n_phi)), so the shears would
+   change volume. We use -sin n_theta = d m / d n_theta, which makes a^ a unit vector in the
+   plane perpendicular to m, as the SI's text requires ("a perpendicular to m").
+   Energy of the laminate: f W(L1) + (1-f) W(L2). Second order (15 parameters, l2 | l11 | l12):
+     L1 = S2a L, L2 = S2b L (from l2), L11 = S11a L1, L12 = S11b L1 (from l11),
+     L21 = S12a L2, L22 = S12b L2 (from l12),
+     E = f2 (f11 W(L11) + (1-f11) W(L12)) + (1-f2) (f12 W(L21) + (1-f12) W(L22)).
+   Gradients are exact (chain rule through P = dW/dF), derived afresh (the SI's printed ones
+   have typos):  with k = L^T m, g = s a^, D = P1 - P2 and Pbar = f P1 + (1-f) P2,
+     dE/df = W1 - W2 - g . (Pbar k),   dE/dg = f (1-f) D k,   dE/dm = f (1-f) L D^T g,
+   then through m(n_theta, n_phi) and g = s a^(n_theta, n_phi, m_phi). For rank 2, the inner
+   laminates enter the outer formula through their energies and dE_inner/dL_inner.
+   The PK1 stress of a laminate (SI "Computation of the stress") is the volume average of the
+   variants' stresses; it equals dE/dL at a stationary point of E in l.
+   The inner energy is any lce_law_eval_fn (W_NI via lce_lam_ni_fn, or a table).
+*/
 LCEDEF lce_lam_ni_t lce_lam_ni_make(double mu, double lambda_s, double alpha, const double n0[3])
 {
     lce_lam_ni_t p;
@@ -2681,7 +2789,256 @@ LCEDEF int lce_lam2_order(const double L[9], const double l[15], double tol, dou
 #ifdef _OPENMP
 #include <omp.h>
 #endif
-/* ---- 7. invariants and tables ------------------------------------------------------------- */
+
+/* ---- laminate minimisers: random starts, CG, Newton polish, SA (used by the table builds) ---- */
+typedef struct lce__lam_obj {
+    lce_law_eval_fn W;
+    const void *ctx;
+    const double *L;
+    int order;
+    long nev;
+    const double *C;   /* charts (NULL: SI chart) */
+} lce__lam_obj;
+
+static double lce__lam_objfn(void *c, const double *x, double *g)
+{
+    lce__lam_obj *o = (lce__lam_obj *)c;
+    o->nev++;
+    return o->order == 2 ? lce__lam2_energy_c(o->W, o->ctx, o->L, x, o->C, g, NULL, NULL)
+                         : lce__lam1_energy_c(o->W, o->ctx, o->L, x, o->C, g, NULL, NULL);
+}
+
+static void lce__lam_bounds(double lo[15], double hi[15])
+{
+    int i;
+    for (i = 0; i < 15; i++) { lo[i] = -HUGE_VAL; hi[i] = HUGE_VAL; }
+    lo[0] = lo[5] = lo[10] = 0;
+    hi[0] = hi[5] = hi[10] = 1;
+}
+
+/* Newton polish of x (SI chart, in/out) in charts centred on x itself, so that no normal sits
+   at the SI parametrisation's pole (where a stationary point in the parameters is not one in
+   the normal, and the volume-average stress would not be dW/dF). Falls back to CG (in the
+   charts) when Newton does not converge. Returns the energy. */
+static double lce__lam_polish(lce__lam_obj *ob, double *x, int cg_fallback)
+{
+    double C[27], xc[15], lo[15], hi[15], e;
+    int nl = ob->order == 2 ? 3 : 1, n = 5 * nl;
+    lce_opt_stats_t ns;
+    lce__lam_make_charts(C, xc, x, nl);
+    ob->C = C;
+    lce__lam_bounds(lo, hi);
+    if (lce_newton_polish(lce__lam_objfn, ob, n, xc, lo, hi, 0, 0, 30, &ns) != LCE_OK && ns.gnorm > 1e-9 &&
+        cg_fallback) {
+        lce_cg_options_t o = lce_cg_options_default();
+        lce_opt_stats_t st;
+        o.lower = lo; o.upper = hi; o.max_iter = 2000; o.gtol = 1e-11;
+        lce_cg_minimize(lce__lam_objfn, ob, n, xc, &o, &st);
+        lce_newton_polish(lce__lam_objfn, ob, n, xc, lo, hi, 0, 0, 30, &ns);
+    }
+    e = lce__lam_objfn(ob, xc, NULL);
+    ob->C = NULL;
+    lce__lam_from_charts(x, xc, C, nl);
+    return e;
+}
+
+
+static void lce__lam_random(double *x, int nlam, lce_rng_t *r, double smax)
+{
+    int k;
+    for (k = 0; k < nlam; k++) {
+        double *l = x + 5 * k;
+        l[0] = lce_rng_uniform(r);
+        l[1] = acos(1.0 - 2.0 * lce_rng_uniform(r)); /* uniform normal on the sphere */
+        l[2] = 2 * LCE__PI * lce_rng_uniform(r);
+        l[3] = 2 * LCE__PI * lce_rng_uniform(r);
+        l[4] = smax * lce_rng_uniform(r);
+    }
+}
+
+/* homogeneous state as a microstructure: f = 1, s = 0 */
+static void lce__lam_none(double l[15])
+{
+    int k;
+    for (k = 0; k < 15; k++) l[k] = 0;
+    l[0] = l[5] = l[10] = 1;
+}
+
+/* wrap angles to canonical ranges (only cosmetic: the energy is periodic) */
+static void lce__lam_canon(double *x, int nlam)
+{
+    int k, j;
+    for (k = 0; k < nlam; k++)
+        for (j = 1; j <= 3; j++) {
+            double v = fmod(x[5 * k + j], 2 * LCE__PI);
+            if (v < 0) v += 2 * LCE__PI;
+            x[5 * k + j] = v;
+        }
+}
+
+/* CG from x (in/out); returns the energy; counts evaluations */
+static double lce__lam_cg(lce__lam_obj *ob, double *x, int maxit)
+{
+    double lo[15], hi[15];
+    lce_cg_options_t o = lce_cg_options_default();
+    lce_opt_stats_t st;
+    int n = ob->order == 2 ? 15 : 5;
+    lce__lam_bounds(lo, hi);
+    o.lower = lo; o.upper = hi;
+    o.max_iter = maxit;
+    o.gtol = 1e-11;
+    lce_cg_minimize(lce__lam_objfn, ob, n, x, &o, &st);
+    if (!(st.f - st.f == 0.0)) return HUGE_VAL;
+    return st.f;
+}
+
+/* finalise a point: energy, stress (volume average), order */
+static void lce__lam_finish(const lce_lam_ni_t *p, int order, const double L[9], double *l, double *W,
+                            double P[9], unsigned char *ordout)
+{
+    double W0, P0[9];
+    int i;
+    lce__lam_canon(l, order == 2 ? 3 : 1);
+    W0 = lce_ni_eval(p->mu, p->lambda_s, p->alpha, p->n0, L, P0, NULL);
+    if (order == 2) *W = lce_lam2_energy(lce_lam_ni_fn, p, L, l, NULL, P, NULL);
+    else *W = lce_lam1_energy(lce_lam_ni_fn, p, L, l, NULL, P, NULL);
+    if (!(*W <= W0)) { /* homogeneous is better (or NaN): no microstructure */
+        lce__lam_none(l);
+        *W = W0;
+        memcpy(P, P0, sizeof P0);
+    }
+    if (order == 2) i = lce_lam2_order(L, l, 1e-6, 1e-9);
+    else {
+        double l15[15];
+        lce__lam_none(l15);
+        memcpy(l15 + 5, l, 5 * sizeof(double));
+        i = lce_lam2_order(L, l15, 1e-6, 1e-9);
+    }
+    *ordout = (unsigned char)i;
+}
+
+/* embed a rank-1 laminate (5) as a rank-2 twin (15): f2 = 1, l11 = l1 */
+static void lce__lam_embed(double x[15], const double l1[5], lce_rng_t *r, double smax)
+{
+    lce__lam_random(x, 3, r, smax);
+    x[0] = 1.0;
+    memcpy(x + 5, l1, 5 * sizeof(double));
+}
+
+/* rotate a microstructure (15) from the frame of Lt to the frame of F = R1 Lt R2: m -> R1 m,
+   g -> R1 g for each of the three laminates */
+static void lce__lam_rotate_n(double *out, const double *in, int nlam, const double R1[9])
+{
+    int k, i;
+    for (k = 0; k < nlam; k++) {
+        const double *l = in + 5 * k;
+        double m[3], a[3], g[3], m2[3], g2[3];
+        lce_lam_dirs(l, m, a, NULL, NULL);
+        for (i = 0; i < 3; i++) g[i] = l[4] * a[i];
+        lce_m3_mv(m2, R1, m);
+        lce_m3_mv(g2, R1, g);
+        out[5 * k] = l[0];
+        lce_lam_from_vectors(out + 5 * k, m2, g2);
+    }
+}
+static void lce__lam_rotate(double out[15], const double in[15], const double R1[9])
+{
+    lce__lam_rotate_n(out, in, 3, R1);
+}
+
+typedef struct lce__sa_lam { lce_law_eval_fn W; const void *ctx; const double *L; long nev; } lce__sa_lam;
+static double lce__sa_lam_fn(void *c, const double *x, double *g)
+{
+    lce__sa_lam *s = (lce__sa_lam *)c;
+    s->nev++;
+    return lce_lam1_energy(s->W, s->ctx, s->L, x, g, NULL, NULL);
+}
+
+/* one rank-1 relaxation of W (any law) at L: SA over the box D, CG from it and from `starts`
+   spread starts; returns the best energy, l in best[5] */
+static double lce__lam1_global(lce_law_eval_fn W, const void *ctx, const double L[9], const lce_tab_options_t *o,
+                               lce_rng_t *rng, double best[5], long *nev)
+{
+    lce__sa_lam sl;
+    lce_sa_options_t so = lce_sa_options_default();
+    double lo[5] = {0, 0, 0, 0, 0}, hi[5], x[5], Eb = HUGE_VAL, e, clo[15], chi[15];
+    int per[5] = {0, 0, 1, 1, 0}, s;
+    lce_opt_stats_t st;
+    lce_cg_options_t co = lce_cg_options_default();
+    hi[0] = 1; hi[1] = LCE__PI; hi[2] = 2 * LCE__PI; hi[3] = 2 * LCE__PI; hi[4] = o->s_max;
+    sl.W = W; sl.ctx = ctx; sl.L = L; sl.nev = 0;
+    so.lower = lo; so.upper = hi; so.periodic = per; so.max_eval = o->sa_evals;
+    so.seed = lce_rng_u64(rng);
+    lce_sa_minimize(lce__sa_lam_fn, &sl, 5, x, 0, &so, &st);
+    lce__lam_bounds(clo, chi);
+    co.lower = clo; co.upper = chi; co.max_iter = o->cg_max_iter; co.gtol = 1e-11;
+    for (s = -1; s < o->paper_starts; s++) {
+        if (s >= 0) lce__lam_random(x, 1, rng, o->s_max);
+        lce_cg_minimize(lce__sa_lam_fn, &sl, 5, x, &co, &st);
+        e = st.f;
+        if (e < Eb) { Eb = e; memcpy(best, x, 5 * sizeof(double)); }
+        if (s == -1) { /* next starts are spread: reuse rng */ }
+    }
+    *nev += sl.nev;
+    return Eb;
+}
+
+/* ======================================================================================
+   7. TABLES OF THE RELAXED ENERGIES (SI "Relaxation", "Computation of the stress")
+   ====================================================================================== */
+/* METHOD
+   INVARIANTS. For an isochoric F (det F = 1) with ordered stretches L1 <= L2 <= L3 (singular
+     values) and right stretch axes v1, v2, v3 (reference frame), n0 = x:
+       theta = angle between n0 and the plane (v1, v3) = asin |n0.v2|           in [0, pi/2]
+       phi   = angle between v1 and the projection of n0 on that plane
+             = atan2(|n0.v3|, |n0.v1|), phi := 0 when theta = pi/2            in [0, pi/2]
+     The admissible L1 for a given L3 is [L3^-2, L3^-1/2] (L2 = 1/(L1 L3) in [L1, L3]); the table
+     uses the normalised coordinate
+       t = log(L1 / L3^-2) / log(L3^-1/2 / L3^-2) = log(L1 L3^2) / (1.5 log L3)      in [0, 1]
+     (t = 0: L2 = L3, t = 1: L1 = L2; at L3 = 1 every t is the identity, we take t = 1/2).
+     The SI's test deformation is Lt = L1 u1(x)u1 + L2 u2(x)u2 + L3 u3(x)u3 with
+       u1 = (cos th cos ph, -sin ph, sin th cos ph), u2 = (-sin th, 0, cos th),
+       u3 = (-cos th sin ph, -cos ph, -sin th sin ph)   (right-handed: u1 x u2 = u3),
+     and F = R1 Lt R2 with R1, R2 proper rotations, R2 n0 = +-n0 (the sign ambiguities
+     u_i -> -u_i are absorbed into R1, R2; using n0 -> -n0 when the parity of the signs would
+     need a reflection). Every energy here is invariant under F -> Q1 F Q2 for rotations Q1 and
+     rotations Q2 with Q2 n0 = +-n0, hence W(F) = W(Lt) and P(F) = R1 P(Lt) R2.
+     For another n0 the table (built for x) is used through a rotation Q with Q x = n0:
+     W_n0(F) = W_x(F Q), P_n0(F) = P_x(F Q) Q^T.
+     Degenerate cases: equal stretches leave the frame free inside the eigenspace; whatever frame
+     the SVD picks gives the same Lt up to a rotation that the energy does not see. F = I: L3 = 1
+     (the table's L3 = 1 slice is filled with one value, its stress made transversely isotropic,
+     so the stress at I is the same whatever frame the invariants pick).
+   TABLES. A grid n[0] x n[1] x n[2] x n[3] over (t, L3, theta, phi) in [0,1] x [1, l3_max] x
+     [0, pi/2]^2 (default 11 x 31 x 11 x 11, l3_max = 4). Per point: energy W(Lt), PK1 P(Lt) as
+     the volume average of the variants' W_NI stresses (SI "Computation of the stress"), the
+     microstructure l (15 values; order 1 tables use the first 5) in the frame of Lt, and the
+     order (0 none, 1 rank-1 laminate, 2 rank-2 twin).
+   BUILD ROUTES. LCE_TAB_FAST (default): per point, `starts1` random rank-1 CG runs, the best
+     embedded as a rank-2 twin (f2 = 1) plus `starts` random 15-parameter CG runs (and, with
+     opt.seed_table, the rank-1 table's own microstructure), a Newton polish; then propagation
+     sweeps: every point re-runs CG from the microstructures of its 8 axis neighbours (read from a
+     snapshot taken at the start of the sweep, so the result does not depend on the thread count),
+     until a sweep improves nothing. LCE_TAB_PAPER: the SI's steps: for W_R1 simulated annealing
+     over D = [0,1] x [0,pi] x [0,2pi]^2 x [0, s_max], CG from it and from `paper_starts` spread
+     starts, propagation; for W_R2 the same 5-parameter search on the interpolated W_R1 (its
+     stress as the gradient; W_NI outside the R1 table), then the assembled 15-parameter guess
+     (l2, l1(L1), l1(L2)) and the final 15-parameter CG with analytic gradients (plus the R2
+     propagation sweeps unless max_sweeps = 0). Every CG respects 0 <= f <= 1 by projection.
+     Point i's random numbers come from lce_rng_split(seed, i): thread-count independent.
+   INTERPOLATION. Tensor-product Catmull-Rom cubic (default) or multilinear, over the four axes.
+     theta and phi use the mirror symmetries w(-th) = w(th), w(pi - th) = w(th) (same for phi):
+     ghost nodes are mirror images (stress components pick up the signs of the reflection of the
+     SI frame: theta = 0: diag(1,1,-1), theta = pi/2: diag(-1,1,1), phi: diag(1,-1,1)); t and
+     L3 use linear extrapolation for the ghost node. The microstructure reported is the one of
+     the nearest grid point, rotated into the frame of F (angles are not interpolated).
+   OUT OF RANGE (L3 > l3_max, or not isochoric within 1e-6): policy LCE_TAB_OOR_EXACT (default):
+     exact re-minimisation seeded from the nearest grid points; LCE_TAB_OOR_NI: the unrelaxed
+     W_NI; LCE_TAB_OOR_CLAMP: the table at L3 = l3_max (cheap, not an energy of F). Each
+     occurrence increments a counter (OpenMP-atomic; lce_tab_out_of_range).
+*/
+
+/* ---- 7.1 invariants (t, L3, theta, phi) --------------------------------------------------- */
 LCEDEF double lce_inv_t_from_l1(double L1, double L3)
 {
     double d = 1.5 * log(L3), t;
@@ -2811,7 +3168,8 @@ LCEDEF lce_result lce_inv_decompose(const double F[9], const double n0[3], doubl
     return LCE_OK;
 }
 
-/* ---- table object ---------------------------------------------------------------------- */
+
+/* ---- 7.2 the table object and its grid ---------------------------------------------------- */
 #define LCE__TAB_MAXVIEW 16
 typedef struct lce__tab_view {
     const lce_table_t *t;
@@ -2995,201 +3353,8 @@ LCEDEF void lce_tab_point_coords(const lce_table_t *t, long i, double inv[4], do
     }
 }
 
-/* ---- per-point minimisation -------------------------------------------------------------- */
-typedef struct lce__lam_obj {
-    lce_law_eval_fn W;
-    const void *ctx;
-    const double *L;
-    int order;
-    long nev;
-    const double *C;   /* charts (NULL: SI chart) */
-} lce__lam_obj;
 
-static double lce__lam_objfn(void *c, const double *x, double *g)
-{
-    lce__lam_obj *o = (lce__lam_obj *)c;
-    o->nev++;
-    return o->order == 2 ? lce__lam2_energy_c(o->W, o->ctx, o->L, x, o->C, g, NULL, NULL)
-                         : lce__lam1_energy_c(o->W, o->ctx, o->L, x, o->C, g, NULL, NULL);
-}
-
-static void lce__lam_bounds(double lo[15], double hi[15])
-{
-    int i;
-    for (i = 0; i < 15; i++) { lo[i] = -HUGE_VAL; hi[i] = HUGE_VAL; }
-    lo[0] = lo[5] = lo[10] = 0;
-    hi[0] = hi[5] = hi[10] = 1;
-}
-
-/* Newton polish of x (SI chart, in/out) in charts centred on x itself, so that no normal sits
-   at the SI parametrisation's pole (where a stationary point in the parameters is not one in
-   the normal, and the volume-average stress would not be dW/dF). Falls back to CG (in the
-   charts) when Newton does not converge. Returns the energy. */
-static double lce__lam_polish(lce__lam_obj *ob, double *x, int cg_fallback)
-{
-    double C[27], xc[15], lo[15], hi[15], e;
-    int nl = ob->order == 2 ? 3 : 1, n = 5 * nl;
-    lce_opt_stats_t ns;
-    lce__lam_make_charts(C, xc, x, nl);
-    ob->C = C;
-    lce__lam_bounds(lo, hi);
-    if (lce_newton_polish(lce__lam_objfn, ob, n, xc, lo, hi, 0, 0, 30, &ns) != LCE_OK && ns.gnorm > 1e-9 &&
-        cg_fallback) {
-        lce_cg_options_t o = lce_cg_options_default();
-        lce_opt_stats_t st;
-        o.lower = lo; o.upper = hi; o.max_iter = 2000; o.gtol = 1e-11;
-        lce_cg_minimize(lce__lam_objfn, ob, n, xc, &o, &st);
-        lce_newton_polish(lce__lam_objfn, ob, n, xc, lo, hi, 0, 0, 30, &ns);
-    }
-    e = lce__lam_objfn(ob, xc, NULL);
-    ob->C = NULL;
-    lce__lam_from_charts(x, xc, C, nl);
-    return e;
-}
-
-
-static void lce__lam_random(double *x, int nlam, lce_rng_t *r, double smax)
-{
-    int k;
-    for (k = 0; k < nlam; k++) {
-        double *l = x + 5 * k;
-        l[0] = lce_rng_uniform(r);
-        l[1] = acos(1.0 - 2.0 * lce_rng_uniform(r)); /* uniform normal on the sphere */
-        l[2] = 2 * LCE__PI * lce_rng_uniform(r);
-        l[3] = 2 * LCE__PI * lce_rng_uniform(r);
-        l[4] = smax * lce_rng_uniform(r);
-    }
-}
-
-/* homogeneous state as a microstructure: f = 1, s = 0 */
-static void lce__lam_none(double l[15])
-{
-    int k;
-    for (k = 0; k < 15; k++) l[k] = 0;
-    l[0] = l[5] = l[10] = 1;
-}
-
-/* wrap angles to canonical ranges (only cosmetic: the energy is periodic) */
-static void lce__lam_canon(double *x, int nlam)
-{
-    int k, j;
-    for (k = 0; k < nlam; k++)
-        for (j = 1; j <= 3; j++) {
-            double v = fmod(x[5 * k + j], 2 * LCE__PI);
-            if (v < 0) v += 2 * LCE__PI;
-            x[5 * k + j] = v;
-        }
-}
-
-/* CG from x (in/out); returns the energy; counts evaluations */
-static double lce__lam_cg(lce__lam_obj *ob, double *x, int maxit)
-{
-    double lo[15], hi[15];
-    lce_cg_options_t o = lce_cg_options_default();
-    lce_opt_stats_t st;
-    int n = ob->order == 2 ? 15 : 5;
-    lce__lam_bounds(lo, hi);
-    o.lower = lo; o.upper = hi;
-    o.max_iter = maxit;
-    o.gtol = 1e-11;
-    lce_cg_minimize(lce__lam_objfn, ob, n, x, &o, &st);
-    if (!(st.f - st.f == 0.0)) return HUGE_VAL;
-    return st.f;
-}
-
-/* finalise a point: energy, stress (volume average), order */
-static void lce__tab_finish(const lce_lam_ni_t *p, int order, const double L[9], double *l, double *W,
-                            double P[9], unsigned char *ordout)
-{
-    double W0, P0[9];
-    int i;
-    lce__lam_canon(l, order == 2 ? 3 : 1);
-    W0 = lce_ni_eval(p->mu, p->lambda_s, p->alpha, p->n0, L, P0, NULL);
-    if (order == 2) *W = lce_lam2_energy(lce_lam_ni_fn, p, L, l, NULL, P, NULL);
-    else *W = lce_lam1_energy(lce_lam_ni_fn, p, L, l, NULL, P, NULL);
-    if (!(*W <= W0)) { /* homogeneous is better (or NaN): no microstructure */
-        lce__lam_none(l);
-        *W = W0;
-        memcpy(P, P0, sizeof P0);
-    }
-    if (order == 2) i = lce_lam2_order(L, l, 1e-6, 1e-9);
-    else {
-        double l15[15];
-        lce__lam_none(l15);
-        memcpy(l15 + 5, l, 5 * sizeof(double));
-        i = lce_lam2_order(L, l15, 1e-6, 1e-9);
-    }
-    *ordout = (unsigned char)i;
-}
-
-/* embed a rank-1 laminate (5) as a rank-2 twin (15): f2 = 1, l11 = l1 */
-static void lce__lam_embed(double x[15], const double l1[5], lce_rng_t *r, double smax)
-{
-    lce__lam_random(x, 3, r, smax);
-    x[0] = 1.0;
-    memcpy(x + 5, l1, 5 * sizeof(double));
-}
-
-static lce_result lce__tab_point_fast(const lce_table_t *t, const lce_tab_options_t *o, long i,
-                                      double *Wout, double *Pout, double *lout, unsigned char *ordout,
-                                      long *nev)
-{
-    lce_lam_ni_t p;
-    lce__lam_obj ob;
-    lce_rng_t rng;
-    double Lt[9], x[15], best[15], Eb = HUGE_VAL, b1[5], E1 = HUGE_VAL, x0n[3] = {1, 0, 0};
-    int s;
-    lce_tab_point_coords(t, i, NULL, Lt);
-    p = lce_lam_ni_make(t->mu, t->ls, t->alpha, x0n);
-    lce_rng_split(&rng, t->seed, (uint64_t)i);
-    ob.W = lce_lam_ni_fn; ob.ctx = &p; ob.L = Lt; ob.nev = 0; ob.C = NULL;
-    lce__lam_none(best);
-    Eb = lce_ni_eval(p.mu, p.lambda_s, p.alpha, p.n0, Lt, NULL, NULL);
-    /* rank-1 starts */
-    ob.order = 1;
-    for (s = 0; s < o->starts1 || (t->order == 1 && s < 1); s++) {
-        double e;
-        lce__lam_random(x, 1, &rng, o->s_max);
-        e = lce__lam_cg(&ob, x, o->cg_max_iter);
-        if (e < E1) { E1 = e; memcpy(b1, x, sizeof b1); }
-    }
-    if (o->seed_table && o->seed_table->order == 1 && o->seed_table->npts == t->npts &&
-        o->seed_table->stage[i] >= 1) {
-        double e;
-        memcpy(x, o->seed_table->ms + 15 * i, 5 * sizeof(double));
-        e = lce__lam_cg(&ob, x, o->cg_max_iter);
-        if (e < E1) { E1 = e; memcpy(b1, x, sizeof b1); }
-    }
-    if (t->order == 1) {
-        if (E1 < Eb) { Eb = E1; memcpy(best, b1, sizeof b1); }
-    } else {
-        ob.order = 2;
-        if (E1 < HUGE_VAL) {
-            double e;
-            lce__lam_embed(x, b1, &rng, o->s_max);
-            e = lce__lam_cg(&ob, x, o->cg_max_iter);
-            if (e < Eb) { Eb = e; memcpy(best, x, sizeof x); }
-        }
-        for (s = 0; s < o->starts; s++) {
-            double e;
-            lce__lam_random(x, 3, &rng, o->s_max);
-            e = lce__lam_cg(&ob, x, o->cg_max_iter);
-            if (e < Eb) { Eb = e; memcpy(best, x, sizeof x); }
-        }
-    }
-    if (best[0] != 1.0 || (t->order == 1 && best[4] != 0)) {
-        ob.order = t->order;
-        memcpy(x, best, sizeof x);
-        if (lce__lam_polish(&ob, x, 0) <= Eb + 1e-12 * fabs(Eb)) memcpy(best, x, sizeof x);
-    }
-    lce__tab_finish(&p, t->order, Lt, best, Wout, Pout, ordout);
-    memcpy(lout, best, 15 * sizeof(double));
-    if (t->order == 1) { int k; for (k = 5; k < 15; k++) lout[k] = 0; lout[5] = lout[10] = 1; }
-    *nev += ob.nev;
-    return LCE_OK;
-}
-
-/* ---- interpolation ----------------------------------------------------------------------- */
+/* ---- 7.3 evaluation: interpolation, exact re-minimisation, the law interface -------------- */
 typedef struct lce__ax { int idx[4]; double w[4]; int mir[4]; int m; } lce__ax;
 
 /* stencil along axis a at coordinate v: up to 4 (node, weight, mirror code) entries.
@@ -3283,27 +3448,6 @@ static void lce__tab_interp(const lce_table_t *t, const double v[4], double *W, 
         }
         *inear = lce__tab_lin(t, ix);
     }
-}
-
-/* rotate a microstructure (15) from the frame of Lt to the frame of F = R1 Lt R2: m -> R1 m,
-   g -> R1 g for each of the three laminates */
-static void lce__lam_rotate_n(double *out, const double *in, int nlam, const double R1[9])
-{
-    int k, i;
-    for (k = 0; k < nlam; k++) {
-        const double *l = in + 5 * k;
-        double m[3], a[3], g[3], m2[3], g2[3];
-        lce_lam_dirs(l, m, a, NULL, NULL);
-        for (i = 0; i < 3; i++) g[i] = l[4] * a[i];
-        lce_m3_mv(m2, R1, m);
-        lce_m3_mv(g2, R1, g);
-        out[5 * k] = l[0];
-        lce_lam_from_vectors(out + 5 * k, m2, g2);
-    }
-}
-static void lce__lam_rotate(double out[15], const double in[15], const double R1[9])
-{
-    lce__lam_rotate_n(out, in, 3, R1);
 }
 
 static void lce__tab_micro_fill(lce_tab_micro_t *mi, int order, const double F[9], const double l[15])
@@ -3467,7 +3611,7 @@ LCEDEF lce_result lce_tab_exact(const lce_table_t *t, const double n0[3], const 
     {
         double Pv[9], W0;
         unsigned char o8;
-        lce__tab_finish(&p, order, F, best, &W0, Pv, &o8);
+        lce__lam_finish(&p, order, F, best, &W0, Pv, &o8);
         if (seed) { /* keep the branch: recompute without the homogeneous override */
             if (order == 2) W0 = lce_lam2_energy(lce_lam_ni_fn, &p, F, best, NULL, Pv, NULL);
             else W0 = lce_lam1_energy(lce_lam_ni_fn, &p, F, best, NULL, Pv, NULL);
@@ -3551,7 +3695,67 @@ LCEDEF lce_result lce_tab_material(lce_material_t *m, const lce_table_t *t_in, i
     return LCE_OK;
 }
 
-/* ---- the build ----------------------------------------------------------------------------- */
+
+/* ---- 7.4 build: per-point minimisation, propagation, the paper route, merge --------------- */
+static lce_result lce__tab_point_fast(const lce_table_t *t, const lce_tab_options_t *o, long i,
+                                      double *Wout, double *Pout, double *lout, unsigned char *ordout,
+                                      long *nev)
+{
+    lce_lam_ni_t p;
+    lce__lam_obj ob;
+    lce_rng_t rng;
+    double Lt[9], x[15], best[15], Eb = HUGE_VAL, b1[5], E1 = HUGE_VAL, x0n[3] = {1, 0, 0};
+    int s;
+    lce_tab_point_coords(t, i, NULL, Lt);
+    p = lce_lam_ni_make(t->mu, t->ls, t->alpha, x0n);
+    lce_rng_split(&rng, t->seed, (uint64_t)i);
+    ob.W = lce_lam_ni_fn; ob.ctx = &p; ob.L = Lt; ob.nev = 0; ob.C = NULL;
+    lce__lam_none(best);
+    Eb = lce_ni_eval(p.mu, p.lambda_s, p.alpha, p.n0, Lt, NULL, NULL);
+    /* rank-1 starts */
+    ob.order = 1;
+    for (s = 0; s < o->starts1 || (t->order == 1 && s < 1); s++) {
+        double e;
+        lce__lam_random(x, 1, &rng, o->s_max);
+        e = lce__lam_cg(&ob, x, o->cg_max_iter);
+        if (e < E1) { E1 = e; memcpy(b1, x, sizeof b1); }
+    }
+    if (o->seed_table && o->seed_table->order == 1 && o->seed_table->npts == t->npts &&
+        o->seed_table->stage[i] >= 1) {
+        double e;
+        memcpy(x, o->seed_table->ms + 15 * i, 5 * sizeof(double));
+        e = lce__lam_cg(&ob, x, o->cg_max_iter);
+        if (e < E1) { E1 = e; memcpy(b1, x, sizeof b1); }
+    }
+    if (t->order == 1) {
+        if (E1 < Eb) { Eb = E1; memcpy(best, b1, sizeof b1); }
+    } else {
+        ob.order = 2;
+        if (E1 < HUGE_VAL) {
+            double e;
+            lce__lam_embed(x, b1, &rng, o->s_max);
+            e = lce__lam_cg(&ob, x, o->cg_max_iter);
+            if (e < Eb) { Eb = e; memcpy(best, x, sizeof x); }
+        }
+        for (s = 0; s < o->starts; s++) {
+            double e;
+            lce__lam_random(x, 3, &rng, o->s_max);
+            e = lce__lam_cg(&ob, x, o->cg_max_iter);
+            if (e < Eb) { Eb = e; memcpy(best, x, sizeof x); }
+        }
+    }
+    if (best[0] != 1.0 || (t->order == 1 && best[4] != 0)) {
+        ob.order = t->order;
+        memcpy(x, best, sizeof x);
+        if (lce__lam_polish(&ob, x, 0) <= Eb + 1e-12 * fabs(Eb)) memcpy(best, x, sizeof x);
+    }
+    lce__lam_finish(&p, t->order, Lt, best, Wout, Pout, ordout);
+    memcpy(lout, best, 15 * sizeof(double));
+    if (t->order == 1) { int k; for (k = 5; k < 15; k++) lout[k] = 0; lout[5] = lout[10] = 1; }
+    *nev += ob.nev;
+    return LCE_OK;
+}
+
 static int lce__tab_params_match(const lce_table_t *t, const lce_tab_options_t *o)
 {
     return t->order == o->order && t->n[0] == o->n[0] && t->n[1] == o->n[1] && t->n[2] == o->n[2] &&
@@ -3588,7 +3792,7 @@ static int lce__tab_propagate_point(lce_table_t *t, const double *snap, long i, 
         memcpy(x, best, sizeof x);
         if (lce__lam_polish(&ob, x, 0) <= Eb + 1e-12 * fabs(Eb)) memcpy(best, x, sizeof x);
         double W, P[9];
-        lce__tab_finish(&p, t->order, Lt, best, &W, P, &o8);
+        lce__lam_finish(&p, t->order, Lt, best, &W, P, &o8);
         if (W < t->W[i]) {
             t->W[i] = W;
             memcpy(t->P + 9 * i, P, sizeof P);
@@ -3827,7 +4031,6 @@ LCEDEF lce_result lce_tab_merge(lce_table_t *a, const lce_table_t *b, char *err,
     return LCE_OK;
 }
 
-/* ---- paper route (SI steps 1-3 for W_R1, then W_R2 on the interpolated W_R1) ------------ */
 typedef struct lce__r1ctx { const lce_table_t *r1; lce_lam_ni_t p; } lce__r1ctx;
 
 /* W_R1 from the interpolated rank-1 table, W_NI outside it (SI: "replacing W_NI by W_R1") */
@@ -3849,42 +4052,6 @@ static lce_result lce__r1_fn(const void *ctx, const double F[9], double *W, doub
     return LCE_OK;
 }
 
-typedef struct lce__sa_lam { lce_law_eval_fn W; const void *ctx; const double *L; long nev; } lce__sa_lam;
-static double lce__sa_lam_fn(void *c, const double *x, double *g)
-{
-    lce__sa_lam *s = (lce__sa_lam *)c;
-    s->nev++;
-    return lce_lam1_energy(s->W, s->ctx, s->L, x, g, NULL, NULL);
-}
-
-/* one rank-1 relaxation of W (any law) at L: SA over the box D, CG from it and from `starts`
-   spread starts; returns the best energy, l in best[5] */
-static double lce__lam1_global(lce_law_eval_fn W, const void *ctx, const double L[9], const lce_tab_options_t *o,
-                               lce_rng_t *rng, double best[5], long *nev)
-{
-    lce__sa_lam sl;
-    lce_sa_options_t so = lce_sa_options_default();
-    double lo[5] = {0, 0, 0, 0, 0}, hi[5], x[5], Eb = HUGE_VAL, e, clo[15], chi[15];
-    int per[5] = {0, 0, 1, 1, 0}, s;
-    lce_opt_stats_t st;
-    lce_cg_options_t co = lce_cg_options_default();
-    hi[0] = 1; hi[1] = LCE__PI; hi[2] = 2 * LCE__PI; hi[3] = 2 * LCE__PI; hi[4] = o->s_max;
-    sl.W = W; sl.ctx = ctx; sl.L = L; sl.nev = 0;
-    so.lower = lo; so.upper = hi; so.periodic = per; so.max_eval = o->sa_evals;
-    so.seed = lce_rng_u64(rng);
-    lce_sa_minimize(lce__sa_lam_fn, &sl, 5, x, 0, &so, &st);
-    lce__lam_bounds(clo, chi);
-    co.lower = clo; co.upper = chi; co.max_iter = o->cg_max_iter; co.gtol = 1e-11;
-    for (s = -1; s < o->paper_starts; s++) {
-        if (s >= 0) lce__lam_random(x, 1, rng, o->s_max);
-        lce_cg_minimize(lce__sa_lam_fn, &sl, 5, x, &co, &st);
-        e = st.f;
-        if (e < Eb) { Eb = e; memcpy(best, x, 5 * sizeof(double)); }
-        if (s == -1) { /* next starts are spread: reuse rng */ }
-    }
-    *nev += sl.nev;
-    return Eb;
-}
 
 static lce_result lce__tab_point_paper(const lce_table_t *t, const lce_table_t *r1, const lce_tab_options_t *o,
                                        long i, double *Wout, double *Pout, double *lout,
@@ -3901,7 +4068,7 @@ static lce_result lce__tab_point_paper(const lce_table_t *t, const lce_table_t *
         E = lce__lam1_global(lce_lam_ni_fn, &p, Lt, o, &rng, b1, nev);
         memcpy(best, b1, sizeof b1);
         (void)E;
-        lce__tab_finish(&p, 1, Lt, best, Wout, Pout, ordout);
+        lce__lam_finish(&p, 1, Lt, best, Wout, Pout, ordout);
         memcpy(lout, best, 5 * sizeof(double));
         { int k; for (k = 5; k < 15; k++) lout[k] = 0; lout[5] = lout[10] = 1; }
         return LCE_OK;
@@ -3937,13 +4104,14 @@ static lce_result lce__tab_point_paper(const lce_table_t *t, const lce_table_t *
         if (e2 < e1) memcpy(best, x, sizeof x);
         nv = ob.nev;
         *nev += nv;
-        lce__tab_finish(&p, 2, Lt, best, Wout, Pout, ordout);
+        lce__lam_finish(&p, 2, Lt, best, Wout, Pout, ordout);
         memcpy(lout, best, sizeof best);
         return LCE_OK;
     }
 }
 
-/* ---- file I/O ------------------------------------------------------------------------------ */
+
+/* ---- 7.5 file I/O ------------------------------------------------------------------------- */
 static const unsigned char lce__tab_magic[8] = {0x89, 'L', 'C', 'E', 'T', '\r', '\n', 0x1a};
 #define LCE__TAB_VERSION 1u
 #define LCE__TAB_HDR 128
@@ -4068,7 +4236,94 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
     *out = t;
     return LCE_OK;
 }
-/* ---- 8. finite elements -------------------------------------------------------------- */
+
+/* ======================================================================================
+   8. FINITE ELEMENTS (SI "Finite element minimization")
+   ====================================================================================== */
+/* METHOD
+   MESH. The slab Lx x Ly x Lz occupies -Lz < z < 0 in the reference state. It has nx x ny x nz
+     nodes: node (i, j, k) sits at X = (i hx, j hy, -Lz + k hz) with hx = Lx/nx, hy = Ly/ny
+     (periodic in x and y: node nx is node 0) and hz = Lz/(nz-1). Index i + nx (j + ny k).
+     Layer k = 0 (z = -Lz) is clamped; the top k = nz-1 is free (or clamped: clamp_top).
+     The current position is x = Fbar X + u with u periodic; Fbar = I (default) keeps the
+     in-plane period fixed, any other Fbar imposes a macroscopic deformation (patch tests).
+   SPLIT. Each cuboid (i, j, k) is cut into the 6 tetrahedra of a Kuhn (Freudenthal) split:
+     the 6 monotone paths along the edges from a start corner to the opposite corner, one per
+     order of the three axes. The start corner is (sx, sy, 0) with sx = i mod 2, sy = j mod 2
+     (LCE_FEM_SPLIT_MIRRORED, the default): the cuboids alternate between the four mirror
+     images of the split, so the mesh is its own mirror image under x -> -x and under y -> -y
+     (up to a one-cell shift) and favours neither +theta nor -theta. Whatever sx(i), sy(j) are,
+     faces between cuboids match (the diagonal of an x-face depends only on sy(j), of a y-face
+     only on sx(i), of a z-face on both, and these are shared only by cuboids with the same
+     values), so the mesh is conforming across the periodic seams for odd or even nx, ny.
+     With odd nx (ny) the mirror symmetry is exact up to one seam column (row) of repeated
+     parity. LCE_FEM_SPLIT_KUHN uses start corner (0,0,0) everywhere: a biased reference mesh.
+     Tetrahedron t = 6 cell + p, cell = i + nx (j + ny k), p the axis order (xyz, xzy, yxz,
+     yzx, zxy, zyx). All tets have V0 = hx hy hz / 6.
+   ELEMENTS. F = Ds Dm^-1 = Fbar + sum_a u_a (x) g_a (g_a = grad N_a, axis-aligned for these
+     tets, so each column of F is one difference quotient along the path), energy V0 W(F),
+     nodal force f_a = -dE/du_a = -V0 P g_a, P = lce_law_pk1. NH and NH-spont use an inlined
+     kernel (same formulas, checked against lce_law_pk1 in tests) with J^-1/3 by a short
+     series plus Halley steps (2 ulp) instead of pow/cbrt; other laws go through lce_law_pk1
+     (so R1/R2/USER tables plug in unchanged).
+   KERNELS. The inlined kernels work per cuboid on its 12 edges: each edge is one step along
+     an axis, its difference quotient (Fbar column included) is a column of F of every tet
+     that contains the edge (F = [X Y Z] is assembled, never multiplied: cof F = [Y x Z, Z x X,
+     X x Y]), and the force of a tet is V0 w_d P e_d on its path edges, so the P columns are
+     summed per edge and each edge passes its sum to its two corners (no 3x3 products, 12 edge
+     differences for 6 tets). NH / NH-spont (with GNU C: gcc, clang) run two cuboids of a row
+     at once, one per lane of a 2-double vector (SSE2), lane by lane the scalar kernel's
+     operations in its order, so the result equals the scalar kernel's (tested; the last
+     cuboid of an odd row and other compilers use the scalar kernel). W_NI runs the six tets
+     of a cuboid in three phases so their long dependency chains (sqrt, cos(acos(r)/3),
+     division) overlap, with cos(acos(r)/3) by a fit plus a Halley step instead of libm. The
+     nodal volumes are a separate sweep (it must finish before any pressure is known); it
+     costs ~4-5 ns per tet of the ~20. Measured per tet on one thread, 60x60x16 nodes, quiet
+     machine (make bench; shared cores: up to +25% under load), gcc 12 / clang 14: NH-spont
+     nodal J 20 / 18 ns, element J 15 / 14 ns (the scalar kernel: 30 ns nodal); W_NI nodal
+     91 / 83 ns, element 86 / 79 ns. Before this layout: 43, 31 and 160-195 ns.
+   VOLUMETRIC TERM. With bulk B > 0 the wrapper W(F J^-1/3) + B/2 (J-1)^2 (SI (S3)) is split:
+     the isochoric part per element, the bulk part on nodes (LCE_FEM_VOL_NODAL, default, as in
+     the paper's code of Tallinen et al.): E_vol = sum_n V0_n B/2 (J_n - 1)^2 with the nodal
+     volume change J_n = V_n / V0_n, V_n = sum of V_t/4 over the node's tets. Its force is
+     exactly -dE/du (pressure B (mean J_n of the tet's nodes - 1) cof F per tet). One volume
+     constraint per node instead of six per cuboid: constant-strain tets do not lock. With
+     LCE_FEM_VOL_ELEMENT (B/2 (J-1)^2 per tet) the B = 100 mu slab locks: the plane-strain
+     crease mesh 40x1x21 stays flat up to lambda_s = 3.1, while the nodal form creases at ~2.3
+     (Biot: 2.24). Homogeneous states, patch tests and energies of uniform F are identical.
+   PARALLEL ASSEMBLY. Rows of cuboids (fixed j, k) are coloured by (k mod 2, j mod 2; a third
+     y-colour for the last row when ny is odd); rows of one colour share no node, a row is
+     done by one thread in order of i, and the colours are done in a fixed order. Every nodal
+     sum is therefore formed in the same order for any thread count: results are bitwise
+     independent of the number of threads (tested for 1, 2, 3). Energies are summed per row,
+     then in row order. Cost: up to 6 colour barriers per pass (two passes with nodal J), which
+     hurts when the cores are shared with other jobs; meshes under 20000 tets run on one thread.
+   DYNAMICS. Lumped masses m_a = rho sum V0/4 over the tets at a. Symplectic Euler:
+       v += dt (f/m - gamma v);  u += dt v     (SI: "damped Newtonian dynamics").
+     Stable step dt = c h sqrt(rho / (B + 4 mu_eff / 3)), h = min(hx, hy, hz), mu_eff =
+     mu max(lambda_s, lambda_s^-2) (the stiffest shear modulus of the laws here); default
+     c = 0.5 (FIRE grows its step up to fire_dtmax = 1.6 times this, c = 0.8). Measured
+     stability limit of the undamped integrator on this mesh: c = 1.0 (unstable at 1.1;
+     make bench, section 5).
+     Default damping gamma = 2 omega_1, omega_1 = pi/(2 Lz) sqrt(mu_eff/rho) (the lowest
+     shear mode of the clamped slab: critical damping of the slowest mode).
+     FIRE (Bitzek et al. 2006, with the FIRE 2.0 half-step back on P < 0) reaches the same
+     equilibria with adaptive step and damping. Measured (make bench, plane-strain 30x1x31):
+     relaxing from the reference state FIRE needs 3.1-3.7x fewer steps than damped dynamics
+     (same E/V to 1e-14); but in the creased state (2.42 -> 2.5) it needs ~100000 steps where
+     damped dynamics needs ~3500, so damped dynamics is the library default; conversely FIRE
+     grows a crease out of a flat, noisy state ~5x faster. lce-fem's "solver = auto" (default)
+     therefore uses FIRE for a stage that starts flat and damped dynamics once patterned.
+     Near an instability the flat state is a saddle with tiny forces: use a small ftol (1e-8)
+     and a perturbation of a few % of hz, or the solver stops on the saddle.
+     Converged when max_a |f_a| / (mu hbar^2) < ftol (hbar = (hx hy hz)^1/3: a residual stress
+     in units of mu) and kinetic energy / (mu V) < ketol.
+   FAILURE. J <= 0 or a non-finite energy in any tetrahedron: the routine returns
+     LCE_ERR_INVERTED / LCE_ERR_NAN, fills fem->fail (lowest failing tet index, its cuboid,
+     nodes, J) and, in lce_fem_relax, steps the nodes back to the last good state.
+*/
+
+/* ---- 8.1 mesh ----------------------------------------------------------------------------- */
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -4209,7 +4464,8 @@ LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_opts_t *o)
     return LCE_OK;
 }
 
-/* ---- element kernels ----------------------------------------------------------------- */
+
+/* ---- 8.2 force kernels -------------------------------------------------------------------- */
 #if defined(__GNUC__) || defined(__clang__)
 #define LCE__FEM_INLINE static __inline__ __attribute__((always_inline))
 #else
@@ -5134,7 +5390,8 @@ LCEDEF void lce_fem_perturb(lce_fem_t *fem, double amp, lce_rng_t *rng)
     }
 }
 
-/* ---- solvers ---------------------------------------------------------------------------- */
+
+/* ---- 8.3 solvers -------------------------------------------------------------------------- */
 LCEDEF lce_fem_solve_opts_t lce_fem_solve_opts_default(void)
 {
     lce_fem_solve_opts_t o;
@@ -5248,7 +5505,8 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
     return r;
 }
 
-/* ---- surface analysis ------------------------------------------------------------------- */
+
+/* ---- 8.4 surface analysis ----------------------------------------------------------------- */
 LCEDEF void lce_fem_height(const lce_fem_t *fem, double *hgt)
 {
     int i, j;
@@ -5332,7 +5590,8 @@ LCEDEF lce_result lce_fem_pattern(lce_fem_pattern_t *out, const double *hgt, int
     return LCE_OK;
 }
 
-/* ---- VTK ------------------------------------------------------------------------------- */
+
+/* ---- 8.5 output and checkpoints ----------------------------------------------------------- */
 static void lce__fem_be32(unsigned char *b, uint32_t x)
 {
     b[0] = (unsigned char)(x >> 24); b[1] = (unsigned char)(x >> 16);
@@ -5434,7 +5693,6 @@ done:
     return r;
 }
 
-/* ---- checkpoints ------------------------------------------------------------------------ */
 #define LCE__FEM_MAGIC "LCEFEMC1"
 static void lce__fem_fnv(uint64_t *hsh, const void *p, size_t n)
 {
@@ -5526,7 +5784,8 @@ done:
     return r;
 }
 
-/* ---- scenes ------------------------------------------------------------------------------ */
+
+/* ---- 8.6 scenes (moving to the lce-fem driver) -------------------------------------------- */
 static const lce_fem_scene_key_t lce__fem_keys[] = {
     {"Lx", "(required)", "slab length along x (periodic) [length], > 0"},
     {"Ly", "(required)", "slab length along y (periodic) [length], > 0"},
@@ -5866,275 +6125,77 @@ LCEDEF lce_result lce_fem_scene_load(lce_fem_scene_t *s, const char *path, char 
     LCE_FREE(txt);
     return r;
 }
-/* ---- 9. linear stability ---------------------------------------------------------------- */
 
-/* Small complex arithmetic (a struct, so the header stays valid C++ and C89-compatible in spirit). */
-typedef struct lce__cx { double re, im; } lce__cx;
-static lce__cx lce__c(double re, double im) { lce__cx z; z.re = re; z.im = im; return z; }
-static lce__cx lce__cadd(lce__cx a, lce__cx b) { return lce__c(a.re + b.re, a.im + b.im); }
-static lce__cx lce__csub(lce__cx a, lce__cx b) { return lce__c(a.re - b.re, a.im - b.im); }
-static lce__cx lce__cmul(lce__cx a, lce__cx b)
-{
-    return lce__c(a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re);
-}
-static lce__cx lce__cconj(lce__cx a) { return lce__c(a.re, -a.im); }
-static lce__cx lce__cmulc(lce__cx a, lce__cx b) /* conj(a) b */
-{
-    return lce__c(a.re * b.re + a.im * b.im, a.re * b.im - a.im * b.re);
-}
-static lce__cx lce__cscl(lce__cx a, double s) { return lce__c(a.re * s, a.im * s); }
-static double lce__cabs(lce__cx a) { return hypot(a.re, a.im); }
-static lce__cx lce__cdiv(lce__cx a, lce__cx b) /* Smith's algorithm */
-{
-    double r, d;
-    if (fabs(b.re) >= fabs(b.im)) {
-        if (b.re == 0.0) return lce__c(a.re / 0.0, a.im / 0.0);
-        r = b.im / b.re; d = b.re + r * b.im;
-        return lce__c((a.re + a.im * r) / d, (a.im - a.re * r) / d);
-    }
-    r = b.re / b.im; d = b.im + r * b.re;
-    return lce__c((a.re * r + a.im) / d, (a.im * r - a.re) / d);
-}
-static lce__cx lce__csqrt(lce__cx a)
-{
-    double m = lce__cabs(a), x, y;
-    if (m == 0.0) return lce__c(0, 0);
-    x = sqrt(0.5 * (m + fabs(a.re)));
-    y = 0.5 * a.im / x;
-    if (a.re >= 0) return lce__c(x, y);
-    return lce__c(fabs(y), a.im >= 0 ? x : -x);
-}
+/* ======================================================================================
+   9. LINEAR STABILITY OF THE HALF-SPACE (SI "Linear stability analysis")
+   ====================================================================================== */
+/* METHOD
+   Phases, as in the paper (main text around Fig. 5(a)):
+     (a) base state  F0 = I + gamma z (x) z  with the free-top condition P(F0) z = 0;
+     (b) incremental moduli  A_ijkl = d2W / dF_ij dF_kl  at F0, by central differences of PK1;
+     (c) half-space modes  u = v exp(k q z) exp(i k x'),  x' = cos(theta) x + sin(theta) y,
+         z < 0 the body, k > 0 the wavenumber;
+     (d) the energy of the decaying solutions as a Hermitian form: negative = unstable.
 
-#define LCE__SN 6 /* the first-order system size */
+   Index convention (the library's, SECTION "CONVENTIONS OF THE API"): F_ij = delta_ij + du_i/dX_j,
+   moduli stored A[27 i + 9 j + 3 k + l] = d2W/dF_ij dF_kl (i, j, k, l = 0, 1, 2 for x, y, z).
+   Incremental equilibrium  d/dX_j (A_ijkl du_k/dX_l) = 0,  free top  A_i3kl du_k/dX_l = 0  (z = 0).
 
-/* Givens G = [[c, s], [-conj s, c]] (c real) with G (x, y)^T = (r, 0)^T. */
-static void lce__cgivens(lce__cx x, lce__cx y, double *c, lce__cx *s)
-{
-    double ax = lce__cabs(x), ay = lce__cabs(y), rho;
-    if (ay == 0.0) { *c = 1.0; *s = lce__c(0, 0); return; }
-    if (ax == 0.0) { *c = 0.0; *s = lce__cscl(lce__cconj(y), 1.0 / ay); return; }
-    rho = hypot(ax, ay);
-    *c = ax / rho;
-    *s = lce__cscl(lce__cmul(lce__cscl(x, 1.0 / ax), lce__cconj(y)), 1.0 / rho);
-}
-/* rows r, r+1 of the n x n matrix H (columns j0..n-1) <- G rows */
-static void lce__crot_rows(lce__cx *H, int n, int r, int j0, double c, lce__cx s)
-{
-    int j;
-    for (j = j0; j < n; j++) {
-        lce__cx h1 = H[r * n + j], h2 = H[(r + 1) * n + j];
-        H[r * n + j] = lce__cadd(lce__cscl(h1, c), lce__cmul(s, h2));
-        H[(r + 1) * n + j] = lce__csub(lce__cscl(h2, c), lce__cmul(lce__cconj(s), h1));
-    }
-}
-/* columns r, r+1 (rows 0..i1-1) <- times G^H */
-static void lce__crot_cols(lce__cx *H, int n, int r, int i1, double c, lce__cx s)
-{
-    int i;
-    for (i = 0; i < i1; i++) {
-        lce__cx h1 = H[i * n + r], h2 = H[i * n + r + 1];
-        H[i * n + r] = lce__cadd(lce__cscl(h1, c), lce__cmul(h2, lce__cconj(s)));
-        H[i * n + r + 1] = lce__csub(lce__cscl(h2, c), lce__cmul(h1, s));
-    }
-}
+   Derivation (tensor form). With the gradient direction g = i e' + q e_z, e' = (cos t, sin t, 0),
+   du_i/dX_j = k g_j u_i, so equilibrium is  M(q) v = (q^2 A2 + q A1 + A0) v = 0  with
+       A2_ik = A_i3k3 (=: T),   A1 = i (R + R^T),  R_ik = A_ijk3 e'_j,   A0 = -Q,  Q_ik = A_ijkl e'_j e'_l.
+   The scaled traction on z = const, t = (1/k) A_i3kl du_k/dX_l = (i R^T + q T) v, obeys t' = Q U - i R U'
+   (' = d/d(kz)), so the state xi = (U, t) solves the 6x6 first-order pencil
+       C xi = q B xi,   B = [[T, 0], [i R, I]],   C = [[-i R^T, I], [Q, 0]],
+   regular even when T is singular (vanishing moduli): B singular just gives infinite roots q.
+   Decaying modes have Re q > 0. Energy (Clapeyron: the volume integral of the quadratic energy of
+   an equilibrium field equals half the surface work): per unit area, for u = Re(U e^{i k x'}),
+       E/area = (k/4) Re(U0^H t0),
+   so on the decaying solutions t0 = Z U0 with the surface impedance Z (Hermitian), and
+       E/area = (k/4) U0^H Z U0.
+   Z contains no k (every k scales out of M(q), and out of t), so the sign of the energy, and
+   stability, is independent of k; the energy itself is proportional to k (lce_stab_energy_k
+   checks it by the volume integral at any k). Any basis of mode amplitudes c (U0 = X c) gives the
+   form c^H X^H Y c, congruent to Z: by Sylvester's law of inertia its signs, hence stability, do
+   not depend on how modes are normalised; the sizes of the eigenvalues do.
 
-/* Complex Schur form H = Z T Z^H of an n x n matrix (n <= 8): Householder Hessenberg reduction, then
-   single-shift QR with Wilkinson shifts (exceptional shifts at 10 and 20 stalled iterations).
-   H is overwritten by T (upper triangular), Z (n x n) receives the unitary Schur vectors. */
-static lce_result lce__cschur(lce__cx *H, lce__cx *Z, int n, int *iters)
-{
-    int i, j, k, hi, l, it = 0, stall = 0;
-    double nrm = 0;
-    for (i = 0; i < n * n; i++) nrm = fmax(nrm, lce__cabs(H[i]));
-    for (i = 0; i < n; i++)
-        for (j = 0; j < n; j++) Z[i * n + j] = lce__c(i == j, 0);
-    if (iters) *iters = 0;
-    if (nrm == 0.0) return LCE_OK;
-    /* Hessenberg reduction by Householder reflections P = I - 2 v v^H */
-    for (k = 0; k < n - 2; k++) {
-        lce__cx v[8], alpha, x0 = H[(k + 1) * n + k];
-        double xn = 0, vn = 0, ax0;
-        for (i = k + 1; i < n; i++) xn += H[i * n + k].re * H[i * n + k].re + H[i * n + k].im * H[i * n + k].im;
-        xn = sqrt(xn);
-        if (xn <= 1e-300) continue;
-        ax0 = lce__cabs(x0);
-        alpha = ax0 > 0 ? lce__cscl(x0, -xn / ax0) : lce__c(-xn, 0);
-        for (i = k + 1; i < n; i++) v[i] = H[i * n + k];
-        v[k + 1] = lce__csub(v[k + 1], alpha);
-        for (i = k + 1; i < n; i++) vn += v[i].re * v[i].re + v[i].im * v[i].im;
-        vn = sqrt(vn);
-        if (vn <= 1e-300) continue;
-        for (i = k + 1; i < n; i++) v[i] = lce__cscl(v[i], 1.0 / vn);
-        for (j = 0; j < n; j++) { /* H <- P H */
-            lce__cx s = lce__c(0, 0);
-            for (i = k + 1; i < n; i++) s = lce__cadd(s, lce__cmulc(v[i], H[i * n + j]));
-            for (i = k + 1; i < n; i++) H[i * n + j] = lce__csub(H[i * n + j], lce__cscl(lce__cmul(v[i], s), 2.0));
-        }
-        for (i = 0; i < n; i++) { /* H <- H P, Z <- Z P */
-            lce__cx s = lce__c(0, 0), t = lce__c(0, 0);
-            for (j = k + 1; j < n; j++) {
-                s = lce__cadd(s, lce__cmul(H[i * n + j], v[j]));
-                t = lce__cadd(t, lce__cmul(Z[i * n + j], v[j]));
-            }
-            for (j = k + 1; j < n; j++) {
-                H[i * n + j] = lce__csub(H[i * n + j], lce__cscl(lce__cmul(s, lce__cconj(v[j])), 2.0));
-                Z[i * n + j] = lce__csub(Z[i * n + j], lce__cscl(lce__cmul(t, lce__cconj(v[j])), 2.0));
-            }
-        }
-        for (i = k + 2; i < n; i++) H[i * n + k] = lce__c(0, 0);
-    }
-    /* shifted QR on the active window [l, hi] */
-    hi = n - 1;
-    while (hi > 0) {
-        double cs[8]; lce__cx sn[8], mu;
-        for (l = hi; l > 0; l--) {
-            double sub = lce__cabs(H[l * n + l - 1]);
-            double dia = lce__cabs(H[(l - 1) * n + l - 1]) + lce__cabs(H[l * n + l]);
-            if (sub <= DBL_EPSILON * (dia > 0 ? dia : nrm) || sub <= 1e-300) { H[l * n + l - 1] = lce__c(0, 0); break; }
-        }
-        if (l == hi) { hi--; stall = 0; continue; }
-        if (++it > 60 * n) { if (iters) *iters = it; return LCE_ERR_NOCONV; }
-        stall++;
-        {
-            lce__cx a = H[(hi - 1) * n + hi - 1], b = H[(hi - 1) * n + hi], c = H[hi * n + hi - 1],
-                    d = H[hi * n + hi];
-            if (stall == 10 || stall == 20) { /* exceptional shift */
-                mu = lce__cadd(d, lce__c(0.75 * lce__cabs(c), 0.43 * lce__cabs(c)));
-            } else {
-                lce__cx hm = lce__cscl(lce__csub(a, d), 0.5);
-                lce__cx disc = lce__csqrt(lce__cadd(lce__cmul(hm, hm), lce__cmul(b, c)));
-                lce__cx m1 = lce__cadd(lce__cscl(lce__cadd(a, d), 0.5), disc);
-                lce__cx m2 = lce__csub(lce__cscl(lce__cadd(a, d), 0.5), disc);
-                mu = lce__cabs(lce__csub(m1, d)) < lce__cabs(lce__csub(m2, d)) ? m1 : m2;
-            }
-        }
-        for (i = l; i <= hi; i++) H[i * n + i] = lce__csub(H[i * n + i], mu);
-        for (k = l; k < hi; k++) {
-            lce__cgivens(H[k * n + k], H[(k + 1) * n + k], &cs[k], &sn[k]);
-            lce__crot_rows(H, n, k, k, cs[k], sn[k]);
-            H[(k + 1) * n + k] = lce__c(0, 0);
-        }
-        for (k = l; k < hi; k++) {
-            lce__crot_cols(H, n, k, (k + 2 <= hi ? k + 2 : hi) + 1, cs[k], sn[k]);
-            lce__crot_cols(Z, n, k, n, cs[k], sn[k]);
-        }
-        for (i = l; i <= hi; i++) H[i * n + i] = lce__cadd(H[i * n + i], mu);
-    }
-    for (i = 1; i < n; i++) /* exact triangle */
-        for (j = 0; j < i; j++) H[i * n + j] = lce__c(0, 0);
-    if (iters) *iters = it;
-    return LCE_OK;
-}
+   Robust numerics: no eigenvectors are used for the impedance. The pencil is shifted and inverted,
+   K = (C - s B)^-1 B (eigenvalues w = 1 / (q - s); infinite q <-> w = 0), reduced to complex Schur
+   form by shifted QR, reordered with the decaying eigenvalues first (Givens swaps), and the first m
+   Schur vectors [X; Y] are an orthonormal basis of the decaying invariant subspace, however
+   repeated or defective the roots (the isotropic half-space has q = 1 three times, with a Jordan
+   block). Z is then the Hermitian form X^H Y expressed in an orthonormal basis of range(X).
 
-/* Swap diagonal entries k, k+1 of the upper-triangular T (Givens with first column along the
-   eigenvector (t_k,k+1, t_k+1,k+1 - t_kk) of the lower entry), updating the Schur vectors Z. */
-static void lce__cschur_swap(lce__cx *T, lce__cx *Z, int n, int k)
-{
-    double c; lce__cx s;
-    lce__cx x = T[k * n + k + 1], y = lce__csub(T[(k + 1) * n + k + 1], T[k * n + k]);
-    if (lce__cabs(x) == 0.0 && lce__cabs(y) == 0.0) return;
-    lce__cgivens(x, y, &c, &s);
-    lce__crot_rows(T, n, k, k, c, s);
-    lce__crot_cols(T, n, k, k + 2, c, s);
-    lce__crot_cols(Z, n, k, n, c, s);
-    T[(k + 1) * n + k] = lce__c(0, 0);
-}
-
-/* LU with partial pivoting of the n x n complex matrix K (in place); piv[n]; returns min/max |u_ii|. */
-static double lce__clu(lce__cx *K, int n, int *piv)
-{
-    int i, j, k;
-    double umin = 1e300, umax = 0;
-    for (k = 0; k < n; k++) {
-        int p = k;
-        double best = lce__cabs(K[k * n + k]);
-        for (i = k + 1; i < n; i++)
-            if (lce__cabs(K[i * n + k]) > best) { best = lce__cabs(K[i * n + k]); p = i; }
-        piv[k] = p;
-        if (p != k)
-            for (j = 0; j < n; j++) { lce__cx t = K[k * n + j]; K[k * n + j] = K[p * n + j]; K[p * n + j] = t; }
-        if (best == 0.0) { umin = 0; continue; }
-        for (i = k + 1; i < n; i++) {
-            lce__cx f = lce__cdiv(K[i * n + k], K[k * n + k]);
-            K[i * n + k] = f;
-            for (j = k + 1; j < n; j++) K[i * n + j] = lce__csub(K[i * n + j], lce__cmul(f, K[k * n + j]));
-        }
-        umin = fmin(umin, best); umax = fmax(umax, best);
-    }
-    return umax > 0 ? umin / umax : 0;
-}
-static void lce__clu_solve(const lce__cx *K, int n, const int *piv, lce__cx *b)
-{
-    int i, j;
-    for (i = 0; i < n; i++) {
-        lce__cx t;
-        if (piv[i] != i) { t = b[i]; b[i] = b[piv[i]]; b[piv[i]] = t; }
-    }
-    for (i = 1; i < n; i++)
-        for (j = 0; j < i; j++) b[i] = lce__csub(b[i], lce__cmul(K[i * n + j], b[j]));
-    for (i = n - 1; i >= 0; i--) {
-        for (j = i + 1; j < n; j++) b[i] = lce__csub(b[i], lce__cmul(K[i * n + j], b[j]));
-        b[i] = lce__cdiv(b[i], K[i * n + i]);
-    }
-}
-
-/* Eigenvalues (ascending) and vectors (columns of V) of an n x n Hermitian matrix, n <= 6, by
-   cyclic complex Jacobi: each rotation first removes the phase of h_pq, then is a real Jacobi
-   rotation. H is destroyed. V may be NULL. */
-static void lce__cherm_eig(lce__cx *H, int n, double *w, lce__cx *V)
-{
-    int sweep, p, q, i, j;
-    lce__cx Vl[36];
-    lce__cx *Vv = V ? V : Vl;
-    for (i = 0; i < n; i++)
-        for (j = 0; j < n; j++) Vv[i * n + j] = lce__c(i == j, 0);
-    for (i = 0; i < n; i++) H[i * n + i].im = 0;
-    for (sweep = 0; sweep < 60; sweep++) {
-        double off = 0, dia = 0;
-        for (p = 0; p < n; p++) {
-            dia += H[p * n + p].re * H[p * n + p].re;
-            for (q = p + 1; q < n; q++) off += lce__cabs(H[p * n + q]) * lce__cabs(H[p * n + q]);
-        }
-        if (off <= 1e-34 * dia || off == 0.0) break;
-        for (p = 0; p < n; p++)
-            for (q = p + 1; q < n; q++) {
-                lce__cx g = H[p * n + q], e, upp, upq, uqp, uqq;
-                double ag = lce__cabs(g), a, b, zeta, t, c, s;
-                if (ag <= 1e-300) continue;
-                e = lce__cscl(g, 1.0 / ag);
-                a = H[p * n + p].re; b = H[q * n + q].re;
-                zeta = (b - a) / (2.0 * ag);
-                t = (zeta >= 0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
-                c = 1.0 / sqrt(1.0 + t * t); s = t * c;
-                /* U = D P, D = diag(1, conj e) on (p, q), P = [[c, s], [-s, c]] */
-                upp = lce__c(c, 0); upq = lce__c(s, 0);
-                uqp = lce__cscl(lce__cconj(e), -s); uqq = lce__cscl(lce__cconj(e), c);
-                for (i = 0; i < n; i++) { /* H <- H U, V <- V U */
-                    lce__cx hp = H[i * n + p], hq = H[i * n + q], vp = Vv[i * n + p], vq = Vv[i * n + q];
-                    H[i * n + p] = lce__cadd(lce__cmul(hp, upp), lce__cmul(hq, uqp));
-                    H[i * n + q] = lce__cadd(lce__cmul(hp, upq), lce__cmul(hq, uqq));
-                    Vv[i * n + p] = lce__cadd(lce__cmul(vp, upp), lce__cmul(vq, uqp));
-                    Vv[i * n + q] = lce__cadd(lce__cmul(vp, upq), lce__cmul(vq, uqq));
-                }
-                for (j = 0; j < n; j++) { /* H <- U^H H */
-                    lce__cx hp = H[p * n + j], hq = H[q * n + j];
-                    H[p * n + j] = lce__cadd(lce__cmulc(upp, hp), lce__cmulc(uqp, hq));
-                    H[q * n + j] = lce__cadd(lce__cmulc(upq, hp), lce__cmulc(uqq, hq));
-                }
-                H[p * n + q] = lce__c(0, 0); H[q * n + p] = lce__c(0, 0);
-                H[p * n + p].im = 0; H[q * n + q].im = 0;
-            }
-    }
-    for (i = 0; i < n; i++) w[i] = H[i * n + i].re;
-    for (i = 1; i < n; i++) { /* insertion sort, vectors along */
-        for (j = i; j > 0 && w[j - 1] > w[j]; j--) {
-            double t = w[j]; int r;
-            w[j] = w[j - 1]; w[j - 1] = t;
-            for (r = 0; r < n; r++) { lce__cx v = Vv[r * n + j]; Vv[r * n + j] = Vv[r * n + j - 1]; Vv[r * n + j - 1] = v; }
-        }
-    }
-}
-
+   Two normalisations of the smallest eigenvalue (the driver prints which one):
+     LCE_STAB_NORM_IMPEDANCE  eigenvalues of Z [units of A, i.e. of mu]: energy per unit area per
+                              unit k for unit surface displacement, (k/4) |U0|^2 lambda. Invariant.
+     LCE_STAB_NORM_PAPER      the Supplement's: each decaying mode v_n e^{q_n k z} with its
+                              z-component normalised to 1 (real part sin(k x'), in-plane parts
+                              c_h x' + c_g y' times cos(k x')), energy per wavelength at k = 1,
+                              E = 1/2 int_0^2pi int_-inf^0 A du du dz dx', and the eigenvalues of its
+                              Hessian d2E/dc_n dc_m (complex amplitudes allowed: a Hermitian form).
+                              Needs individual eigenvectors: ill-posed at repeated roots (flagged).
+   Vanishing moduli and degenerate cases (tolerances relative to max|A|):
+     - eigenvalues of T = A_i3k3 and of Q below 1e-10 are exact zeros (so FD noise of a zero
+       modulus cannot fake a loss of ellipticity);
+     - roots with |q| > 1e5 are infinite (removed); |Re q| <= 1e-6 max(1,|q|) are marginal (not
+       decaying; |q| > 1e-5 among them: a real bulk wave, info.elliptic = 0);
+     - a direction n with T n = (R+R^T) n = Q n = 0 (all of u.n's moduli vanish, e.g. u_y at
+       theta = 0 in the relaxed LCE) is split off before the pencil is built;
+     - the form also spans the limit directions that the finite roots miss: boundary layers
+       (q -> infinity, n in ker T, traction -i R n), slow modes (q -> 0+, n in ker Q, traction
+       i R^T n) and the split-off directions (traction i R^T n). Their self-energy is zero, so they
+       are marginal, never unstable, and Z is the limit of the regular impedance as the vanishing
+       moduli -> 0+ (measured: |dZ| = O(sqrt(modulus)));
+     - a singular pencil (det M(q) = 0 for all q: a continuum of zero-energy fields, which the
+       exactly re-minimised relaxed LCE has: A_2121 = A_3131 = A_2323 = A_3232 = A_2332 = 0) is
+       regularised as the limit f -> 1- of a neo-Hookean mixture (lce_stab_eval).
+   Index reading of the Supplement's equations: EL(1)-(3) contract W^{13,13} with the x-derivative in
+   the z-equation, i.e. they read Lambda_rc = delta_rc + du_c/dX_r, while the listed moduli satisfy
+   the free-top condition only as d2W/dF_ij dF_kl. lce_stab_moduli_paper(.., transpose = 1) and the
+   driver's --transpose 1 reproduce the Supplement's numbers; transpose = 0 is the consistent one
+   (validated by the antiplane impedance mu lambda_s of NH-spont at theta = pi/2, tests).
+*/
 #define LCE__A(A, i, j, k, l) ((A)[27 * (i) + 9 * (j) + 3 * (k) + (l)])
 
 /* The coefficient matrices at angle theta from (major-symmetrised) moduli scaled by 1/s. */
@@ -7061,7 +7122,10 @@ LCEDEF lce_result lce_stab_find(double *p_c, double *theta_c, lce_stab_moduli_at
     st->iterations = it; st->bracket = fabs(b - a); st->g_lo = ga; st->g_hi = gb;
     return LCE_OK;
 }
-/* ---- 10. output ------------------------------------------------------------------------- */
+
+/* ======================================================================================
+   10. OUTPUT: SVG plots, PNG images
+   ====================================================================================== */
 
 static uint32_t lce__crc_table[256];
 static int lce__crc_ready = 0;
