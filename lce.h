@@ -129,8 +129,13 @@ LCEDEF void     lce_rng_seed(lce_rng_t *r, uint64_t seed);
 LCEDEF uint64_t lce_rng_u64(lce_rng_t *r);
 LCEDEF double   lce_rng_uniform(lce_rng_t *r);          /* in [0, 1) with 53 random bits */
 LCEDEF double   lce_rng_normal(lce_rng_t *r);           /* standard normal (Box-Muller) */
-/* lce_rng_jump: an independent stream for parallel work item k (a fresh seed mixed with k). */
+/* lce_rng_split: an independent stream for parallel work item k (a fresh seed mixed with k). */
 LCEDEF void     lce_rng_split(lce_rng_t *out, uint64_t seed, uint64_t k);
+
+/* Small utilities shared by the library and its drivers. */
+LCEDEF double   lce_wall_seconds(void);     /* monotonic wall clock [s] (see implementation) */
+#define LCE_FNV1A_INIT 0xCBF29CE484222325ull
+LCEDEF uint64_t lce_fnv1a(uint64_t h, const void *data, size_t n);  /* 64-bit FNV-1a */
 
 /* ======================================================================================
    2. 3x3 ALGEBRA
@@ -473,13 +478,13 @@ LCEDEF lce_result lce_tab_create(lce_table_t **out, const lce_tab_options_t *opt
    partially done), LCE_ERR_ARGS, LCE_ERR_NOMEM. */
 LCEDEF lce_result lce_tab_build(lce_table_t **t, const lce_tab_options_t *opt, lce_tab_stats_t *stats);
 /* merge b into a (same grid and parameters; points done in b and not in a are copied) */
-LCEDEF lce_result lce_tab_merge(lce_table_t *a, const lce_table_t *b, char *err, size_t errlen);
+LCEDEF lce_result lce_tab_merge(lce_table_t *a, const lce_table_t *b, char *err, size_t errsize);
 LCEDEF void lce_tab_free(lce_table_t *t);
 /* File: magic "\x89LCET\r\n\x1a", version, header (parameters, grid, seed, part) with its own
    FNV-1a checksum, the point arrays, and an FNV-1a checksum of everything. Little-endian
    machines only (the endianness tag is checked). Load errors name the cause in err. */
 LCEDEF lce_result lce_tab_save(const lce_table_t *t, const char *path);
-LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, size_t errlen);
+LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, size_t errsize);
 
 /* ---- queries --------------------------------------------------------------------------- */
 typedef struct lce_tab_info {
@@ -569,13 +574,13 @@ typedef enum lce_fem_method { LCE_FEM_FIRE = 0, LCE_FEM_DAMPED = 1 } lce_fem_met
    tets with B = 100 mu are far too stiff for surface modes) */
 typedef enum lce_fem_volumetric { LCE_FEM_VOL_NODAL = 0, LCE_FEM_VOL_ELEMENT = 1 } lce_fem_volumetric;
 
-typedef struct lce_fem_mesh_opts {
+typedef struct lce_fem_mesh_options {
     double L[3];     /* Lx, Ly, Lz [length], > 0; default 0.5 0.5 0.1 */
     int n[3];        /* nodes nx, ny >= 1 (per period), nz >= 2 (through the thickness); default 51 51 11 */
     int clamp_top;   /* 1: the top face z = 0 is clamped too; default 0 (free) */
     int split;       /* lce_fem_split; default LCE_FEM_SPLIT_MIRRORED */
     int volumetric;  /* lce_fem_volumetric; default LCE_FEM_VOL_NODAL */
-} lce_fem_mesh_opts_t;
+} lce_fem_mesh_options_t;
 
 typedef struct lce_fem_failure {
     lce_result why;  /* LCE_OK (none), LCE_ERR_INVERTED or LCE_ERR_NAN */
@@ -610,10 +615,10 @@ typedef struct lce_fem {
     int *row_badr;
 } lce_fem_t;
 
-LCEDEF lce_fem_mesh_opts_t lce_fem_mesh_opts_default(void);
+LCEDEF lce_fem_mesh_options_t lce_fem_mesh_options_default(void);
 /* lce_fem_create: allocate the mesh, u = v = 0, Fbar = I. LCE_ERR_ARGS for sizes <= 0, nx or
    ny < 1, nz < 2; LCE_ERR_NOMEM. */
-LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_opts_t *opts);
+LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_options_t *opts);
 LCEDEF void lce_fem_free(lce_fem_t *fem);
 LCEDEF long lce_fem_node(const lce_fem_t *fem, int i, int j, int k);  /* indices wrap in i, j */
 LCEDEF int  lce_fem_node_fixed(const lce_fem_t *fem, long node);     /* 1 if clamped */
@@ -650,7 +655,7 @@ typedef struct lce_fem_stats {
     int converged;     /* 1 if fres < ftol and keres < ketol */
 } lce_fem_stats_t;
 
-typedef struct lce_fem_solve_opts {
+typedef struct lce_fem_solve_options {
     lce_fem_method method;   /* LCE_FEM_DAMPED (default, the paper's) or LCE_FEM_FIRE */
     double rho;              /* density [mass/length^3], default 1 */
     double dt_factor;        /* c of dt = c h sqrt(rho/(B+4mu_eff/3)), default 0.5 */
@@ -666,9 +671,9 @@ typedef struct lce_fem_solve_opts {
     int (*monitor)(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st);
     void *monitor_ctx;
     long monitor_every;
-} lce_fem_solve_opts_t;
+} lce_fem_solve_options_t;
 
-LCEDEF lce_fem_solve_opts_t lce_fem_solve_opts_default(void);
+LCEDEF lce_fem_solve_options_t lce_fem_solve_options_default(void);
 /* zero the velocities and the step count, reset FIRE (call at the start of each stage) */
 LCEDEF void lce_fem_solver_reset(lce_fem_t *fem);
 /* lce_fem_relax: step (damped dynamics or FIRE) from the current u, v and solver state until
@@ -677,7 +682,7 @@ LCEDEF void lce_fem_solver_reset(lce_fem_t *fem);
    fem->fail names the element). Deterministic: the same state gives the same result, so an
    interrupted and resumed run (via lce_fem_save / lce_fem_load) equals an uninterrupted one. */
 LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
-                                const lce_fem_solve_opts_t *opts, lce_fem_stats_t *stats);
+                                const lce_fem_solve_options_t *opts, lce_fem_stats_t *stats);
 
 /* ---- surface analysis ---------------------------------------------------------------- */
 /* current height z of the top nodes, hgt[j nx + i] (reference z = 0) */
@@ -706,22 +711,22 @@ LCEDEF lce_result lce_fem_write_vtk(const char *path, lce_fem_t *fem, const lce_
    little-endian binary with an FNV-1a checksum, written to path.tmp then renamed. lce_fem_load
    needs a fem created with the same mesh (else LCE_ERR_FORMAT, as for truncation or a bad
    checksum); extra may be NULL; *nextra gets the stored count (at most maxextra copied). */
-LCEDEF lce_result lce_fem_save(const char *path, const lce_fem_t *fem, const double *extra, int nextra);
-LCEDEF lce_result lce_fem_load(const char *path, lce_fem_t *fem, double *extra, int maxextra, int *nextra);
+LCEDEF lce_result lce_fem_save(const lce_fem_t *fem, const char *path, const double *extra, int nextra);
+LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, int maxextra, int *nextra);
 
 /* ---- scenes ---------------------------------------------------------------------------
    A scene is a text file of "key = value" lines; '#' starts a comment. lce_fem_scene_keys()
    lists every key with its default and meaning (the driver's -h prints it). */
 typedef enum lce_fem_ramp { LCE_FEM_RAMP_NONE = 0, LCE_FEM_RAMP_LAMBDA_S, LCE_FEM_RAMP_F } lce_fem_ramp;
 typedef struct lce_fem_scene {
-    lce_fem_mesh_opts_t mesh;
+    lce_fem_mesh_options_t mesh;
     lce_material_t mat;          /* law and parameters (lambda_s / f are the start values) */
     char table[1024];            /* relaxed-law table file (r1/r2 only) */
     lce_fem_ramp ramp;
     double ramp_from, ramp_to, ramp_step;
     int unload;                  /* 1: ramp back to unload_to after reaching ramp_to */
     double unload_to;
-    lce_fem_solve_opts_t solve;
+    lce_fem_solve_options_t solve;
     int solver_auto;             /* 1: per stage, FIRE if the surface is flat at the stage start
                                     (amplitude/thickness <= pattern_threshold), else damped */
     double noise;                /* perturbation amplitude in units of hz */
@@ -808,7 +813,7 @@ LCEDEF lce_result lce_stab_base_state(const lce_material_t *m, double *gamma, lc
 LCEDEF lce_result lce_stab_base_state_fn(lce_stab_pk1_fn fn, void *ctx, double bulk_hint, double *gamma,
                                          lce_stab_base_stats_t *st);
 
-typedef struct lce_stab_fd_opts {
+typedef struct lce_stab_fd_options {
     double h;            /* central-difference step on each F_kl, default 1e-4. Truncation error is
                             h^2/6 |d3P/dF3| (~1e-9 relative for the analytic laws at h = 1e-4),
                             rounding error eps |P| / h; for a relaxed (re-minimised) law use a step
@@ -823,7 +828,7 @@ typedef struct lce_stab_fd_opts {
                             via uniaxial material symmetry"); applied only if F0 is diagonal (and, in
                             lce_stab_moduli, n0 is a coordinate axis). Removes FD noise couplings
                             that would otherwise split the vanishing moduli's structure. Default 1 */
-} lce_stab_fd_opts_t;
+} lce_stab_fd_options_t;
 
 typedef struct lce_stab_fd_stats {
     double err_est;      /* max |A_h - A_2h| / 3: estimated error of the returned A_h [stress]      */
@@ -834,14 +839,14 @@ typedef struct lce_stab_fd_stats {
     double sym_removed;  /* largest |A| removed by them [stress] (noise of the FD, or asymmetry)     */
 } lce_stab_fd_stats_t;
 
-LCEDEF lce_stab_fd_opts_t lce_stab_fd_default(void);
+LCEDEF lce_stab_fd_options_t lce_stab_fd_options_default(void);
 /* lce_stab_moduli: A_ijkl at F0 by central differences of lce_law_pk1 (the analytic PK1 of m, or of
      its relaxed evaluator). o, st may be NULL. Cost 36 PK1 evaluations (18 without the error
      estimate is not offered: the estimate is always made). Returns LCE_OK or the law's error. */
 LCEDEF lce_result lce_stab_moduli(double A[81], const lce_material_t *m, const double F0[9],
-                                  const lce_stab_fd_opts_t *o, lce_stab_fd_stats_t *st);
+                                  const lce_stab_fd_options_t *o, lce_stab_fd_stats_t *st);
 LCEDEF lce_result lce_stab_moduli_fn(double A[81], lce_stab_pk1_fn fn, void *ctx, const double F0[9],
-                                     const lce_stab_fd_opts_t *o, lce_stab_fd_stats_t *st);
+                                     const lce_stab_fd_options_t *o, lce_stab_fd_stats_t *st);
 
 /* Relaxed law through a table (section 7), the paper's route: "we explicitly re-minimize W_R2 at the
    finite-difference points". lce_stab_relaxed_moduli: the microstructure is found once at the
@@ -860,7 +865,7 @@ typedef struct lce_stab_seeded {
 /* an lce_law_eval_fn: lce_tab_exact seeded from ctx (an lce_stab_seeded_t) */
 LCEDEF lce_result lce_stab_seeded_eval(const void *ctx, const double F[9], double *W, double P[9], double n[3]);
 LCEDEF lce_result lce_stab_relaxed_moduli(double A[81], double *gamma, const lce_table_t *t, double mu,
-                                          double bulk, double f, const lce_stab_fd_opts_t *o,
+                                          double bulk, double f, const lce_stab_fd_options_t *o,
                                           lce_stab_fd_stats_t *st, lce_stab_base_stats_t *bs);
 
 /* The Supplement's listed moduli at its base states (B = 100 mu, lambda_s = 2, alpha = 0.05):
@@ -902,13 +907,13 @@ LCEDEF lce_result lce_stab_energy_k(double *E_vol, double *E_surf, const double 
                                     const double *c_reim, int m);
 
 /* Sweep and threshold search. */
-typedef struct lce_stab_sweep_opts {
+typedef struct lce_stab_sweep_options {
     int steps;           /* theta grid 0 .. pi/2 in `steps` intervals, default 50                   */
     lce_stab_norm norm;  /* default LCE_STAB_NORM_IMPEDANCE                                         */
     int refine;          /* 1: golden-section refinement of the grid minimum to 1e-7 rad, default 1 */
     double theta_max;    /* default pi/2                                                            */
-} lce_stab_sweep_opts_t;
-LCEDEF lce_stab_sweep_opts_t lce_stab_sweep_default(void);
+} lce_stab_sweep_options_t;
+LCEDEF lce_stab_sweep_options_t lce_stab_sweep_options_default(void);
 
 typedef struct lce_stab_sweep_stats {
     int evaluations;     /* lce_stab_eval calls                                                     */
@@ -922,7 +927,7 @@ typedef struct lce_stab_sweep_stats {
      count as 0 (marginal). st may be NULL. Returns LCE_OK or the first error of lce_stab_eval other
      than RANGE. */
 LCEDEF lce_result lce_stab_sweep(double *theta_min, double *eig_min, double *curve, const double A[81],
-                                 const lce_stab_sweep_opts_t *o, lce_stab_sweep_stats_t *st);
+                                 const lce_stab_sweep_options_t *o, lce_stab_sweep_stats_t *st);
 
 /* Moduli as a function of a scalar parameter p (lambda_s, f, ...): fill A at p. */
 typedef lce_result (*lce_stab_moduli_at_fn)(void *ctx, double p, double A[81]);
@@ -937,7 +942,7 @@ typedef struct lce_stab_find_stats {
      |bracket| <= ptol (default 1e-7 if <= 0). *theta_c: the most unstable angle at the unstable end
      of the final bracket. Returns LCE_OK, LCE_ERR_ARGS (no sign change), or an evaluation error. */
 LCEDEF lce_result lce_stab_find(double *p_c, double *theta_c, lce_stab_moduli_at_fn fn, void *ctx,
-                                double p_a, double p_b, double ptol, const lce_stab_sweep_opts_t *o,
+                                double p_a, double p_b, double ptol, const lce_stab_sweep_options_t *o,
                                 lce_stab_find_stats_t *st);
 
 
@@ -995,6 +1000,10 @@ LCEDEF lce_result lce_png_write_field(const char *path, int w, int h, const doub
 #include <stdlib.h>
 #include <stdio.h>
 #include <float.h>
+#include <time.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #if defined(LCE_MALLOC) && defined(LCE_FREE) && defined(LCE_REALLOC)
 /* all three overridden */
@@ -1073,6 +1082,93 @@ LCEDEF void lce_rng_split(lce_rng_t *out, uint64_t seed, uint64_t k)
 {
     uint64_t x = seed ^ (0xD1B54A32D192ED03ull * (k + 1));
     lce_rng_seed(out, lce__splitmix64(&x));
+}
+
+/* ---- shared private helpers: wall clock, FNV-1a, little-endian files, temporary-then-rename -- */
+/* Monotonic wall clock in seconds: omp_get_wtime with OpenMP, else POSIX clock_gettime when the
+   including file made it visible (define _POSIX_C_SOURCE 200809L before any #include), else C11
+   timespec_get, else time() (1 s resolution). */
+LCEDEF double lce_wall_seconds(void)
+{
+#if defined(_OPENMP)
+    return omp_get_wtime();
+#elif defined(CLOCK_MONOTONIC)
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+#elif defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L && defined(TIME_UTC)
+    struct timespec ts;
+    timespec_get(&ts, TIME_UTC);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+#else
+    return (double)time(NULL);
+#endif
+}
+
+/* 64-bit FNV-1a: h = (h ^ byte) * 0x100000001B3, from LCE_FNV1A_INIT. Checksums of files. */
+LCEDEF uint64_t lce_fnv1a(uint64_t h, const void *data, size_t n)
+{
+    const unsigned char *p = (const unsigned char *)data;
+    size_t i;
+    for (i = 0; i < n; i++) { h ^= p[i]; h *= 0x100000001B3ull; }
+    return h;
+}
+
+/* Files are little-endian on every host: items of `width` bytes are byte-reversed in place on a
+   big-endian host (a no-op on little-endian ones) before writing and after reading. */
+static int lce__host_big_endian(void) { const uint16_t one = 1; return *(const unsigned char *)&one == 0; }
+static void lce__le_swap(void *p, size_t width, size_t count)
+{
+    unsigned char *b = (unsigned char *)p, t;
+    size_t i, k;
+    if (width < 2 || !lce__host_big_endian()) return;
+    for (i = 0; i < count; i++, b += width)
+        for (k = 0; k < width / 2; k++) { t = b[k]; b[k] = b[width - 1 - k]; b[width - 1 - k] = t; }
+}
+/* write count items of width bytes as little-endian, hashing the bytes written (hash may be NULL) */
+static int lce__le_write(FILE *f, const void *p, size_t width, size_t count, uint64_t *hash)
+{
+    unsigned char buf[4096];
+    const unsigned char *b = (const unsigned char *)p;
+    size_t per = sizeof buf / (width ? width : 1), done = 0, n;
+    if (!lce__host_big_endian()) {
+        if (hash) *hash = lce_fnv1a(*hash, p, width * count);
+        return fwrite(p, 1, width * count, f) == width * count;
+    }
+    while (done < count) {
+        n = count - done < per ? count - done : per;
+        memcpy(buf, b + done * width, n * width);
+        lce__le_swap(buf, width, n);
+        if (hash) *hash = lce_fnv1a(*hash, buf, n * width);
+        if (fwrite(buf, 1, n * width, f) != n * width) return 0;
+        done += n;
+    }
+    return 1;
+}
+/* read count little-endian items of width bytes, hashing the bytes read (hash may be NULL) */
+static int lce__le_read(FILE *f, void *p, size_t width, size_t count, uint64_t *hash)
+{
+    if (fread(p, 1, width * count, f) != width * count) return 0;
+    if (hash) *hash = lce_fnv1a(*hash, p, width * count);
+    lce__le_swap(p, width, count);
+    return 1;
+}
+
+/* Writers never leave a truncated file: they write "path.tmp", then rename it over path on
+   success and remove it on any failure (write error, full disk, fclose error). */
+#define LCE__PATH_MAX 4096
+static FILE *lce__file_begin(const char *path, char tmp[LCE__PATH_MAX + 8])
+{
+    if (!path || !path[0] || strlen(path) > LCE__PATH_MAX) return NULL;
+    sprintf(tmp, "%s.tmp", path);
+    return fopen(tmp, "wb");
+}
+static lce_result lce__file_commit(FILE *f, const char *tmp, const char *path, int ok)
+{
+    ok = !ferror(f) && ok;
+    ok = (fclose(f) == 0) && ok;
+    if (!ok || rename(tmp, path) != 0) { remove(tmp); return LCE_ERR_IO; }
+    return LCE_OK;
 }
 
 /* ======================================================================================
@@ -2785,10 +2881,6 @@ LCEDEF int lce_lam2_order(const double L[9], const double l[15], double tol, dou
     }
     return nd <= 1 ? 0 : (nd == 2 ? 1 : 2);
 }
-#include <time.h>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 /* ---- laminate minimisers: random starts, CG, Newton polish, SA (used by the table builds) ---- */
 typedef struct lce__lam_obj {
@@ -3219,7 +3311,9 @@ static lce_result lce__tab_alloc(lce_table_t **out, int order, const int n[4], d
     long np, i;
     if (order < 1 || order > 2) return LCE_ERR_ARGS;
     for (i = 0; i < 4; i++) if (n[i] < 2 || n[i] > 10000) return LCE_ERR_ARGS;
-    if (!(mu > 0) || !(ls > 0) || !(alpha >= 0) || !(l3max > 1)) return LCE_ERR_ARGS;
+    /* finite and physically meaningful parameters (a file can carry anything) */
+    if (!(mu > 0 && mu < 1e100) || !(ls >= 1e-3 && ls <= 1e3) || !(alpha >= 0 && alpha <= 1e3) ||
+        !(l3max > 1 && l3max <= 1e3) || method < 0 || method > 1) return LCE_ERR_ARGS;
     np = (long)n[0] * n[1] * n[2] * n[3];
     if (np > 50000000L) return LCE_ERR_ARGS;
     t = (lce_table_t *)LCE_MALLOC(sizeof *t);
@@ -3836,14 +3930,6 @@ static lce_result lce__tab_point_paper(const lce_table_t *t, const lce_table_t *
                                        unsigned char *ordout, long *nev);
 
 /* wall-clock seconds (OpenMP timer if available, else processor time) */
-static double lce__tab_wall(void)
-{
-#ifdef _OPENMP
-    return omp_get_wtime();
-#else
-    return (double)clock() / CLOCKS_PER_SEC;
-#endif
-}
 
 LCEDEF lce_result lce_tab_build(lce_table_t **tp, const lce_tab_options_t *opt, lce_tab_stats_t *stats)
 {
@@ -3857,7 +3943,7 @@ LCEDEF lce_result lce_tab_build(lce_table_t **tp, const lce_tab_options_t *opt, 
     double tstart;
     memset(&S, 0, sizeof S);
     if (!tp) return LCE_ERR_ARGS;
-    tstart = lce__tab_wall();
+    tstart = lce_wall_seconds();
     if (!*tp) {
         r = lce_tab_create(tp, &o);
         if (r != LCE_OK) return r;
@@ -3999,7 +4085,7 @@ LCEDEF lce_result lce_tab_build(lce_table_t **tp, const lce_tab_options_t *opt, 
         lce__tab_fix_identity(t);
     }
 out:
-    t->build_seconds += lce__tab_wall() - tstart;
+    t->build_seconds += lce_wall_seconds() - tstart;
     for (i = 0; i < np; i++) if (t->stage[i] >= 1 && t->ord[i] <= 2) S.order_count[t->ord[i]]++;
     if (stats) *stats = S;
     if (r1) lce_tab_free(r1);
@@ -4007,13 +4093,13 @@ out:
     return r;
 }
 
-LCEDEF lce_result lce_tab_merge(lce_table_t *a, const lce_table_t *b, char *err, size_t errlen)
+LCEDEF lce_result lce_tab_merge(lce_table_t *a, const lce_table_t *b, char *err, size_t errsize)
 {
     long i;
     if (!a || !b) return LCE_ERR_ARGS;
     if (a->order != b->order || memcmp(a->n, b->n, sizeof a->n) || a->mu != b->mu || a->ls != b->ls ||
         a->alpha != b->alpha || a->l3max != b->l3max || a->seed != b->seed || a->method != b->method) {
-        if (err && errlen) snprintf(err, errlen, "tables differ in order, grid, parameters, seed or method");
+        if (err && errsize) snprintf(err, errsize, "tables differ in order, grid, parameters, seed or method");
         return LCE_ERR_FORMAT;
     }
     for (i = 0; i < a->npts; i++)
@@ -4116,14 +4202,6 @@ static const unsigned char lce__tab_magic[8] = {0x89, 'L', 'C', 'E', 'T', '\r', 
 #define LCE__TAB_VERSION 1u
 #define LCE__TAB_HDR 128
 
-static uint64_t lce__fnv(uint64_t h, const void *data, size_t n)
-{
-    const unsigned char *p = (const unsigned char *)data;
-    size_t i;
-    for (i = 0; i < n; i++) { h ^= p[i]; h *= 0x100000001B3ull; }
-    return h;
-}
-#define LCE__FNV0 0xCBF29CE484222325ull
 
 static void lce__hdr_pack(const lce_table_t *t, unsigned char h[LCE__TAB_HDR])
 {
@@ -4136,47 +4214,43 @@ static void lce__hdr_pack(const lce_table_t *t, unsigned char h[LCE__TAB_HDR])
     u[4] = (uint32_t)t->n[0]; u[5] = (uint32_t)t->n[1]; u[6] = (uint32_t)t->n[2]; u[7] = (uint32_t)t->n[3];
     u[8] = (uint32_t)t->method; u[9] = (uint32_t)t->part_k; u[10] = (uint32_t)t->part_n; u[11] = 0;
     memcpy(h + 8, u, sizeof u);                 /* 8..56 */
+    lce__le_swap(h + 8, 4, 12);
     d[0] = t->mu; d[1] = t->ls; d[2] = t->alpha; d[3] = 1.0; d[4] = t->l3max;
     memcpy(h + 56, d, sizeof d);                /* 56..96 */
     s = t->seed; np = (uint64_t)t->npts;
     memcpy(h + 96, &s, 8);
     memcpy(h + 104, &np, 8);
     memcpy(h + 112, &t->build_seconds, 8);
-    ck = lce__fnv(LCE__FNV0, h, 120);
+    lce__le_swap(h + 56, 8, 8);                 /* 56..120: five doubles, seed, count, seconds */
+    ck = lce_fnv1a(LCE_FNV1A_INIT, h, 120);
     memcpy(h + 120, &ck, 8);
+    lce__le_swap(h + 120, 8, 1);
 }
 
 LCEDEF lce_result lce_tab_save(const lce_table_t *t, const char *path)
 {
     unsigned char h[LCE__TAB_HDR];
     FILE *f;
-    uint64_t ck = LCE__FNV0;
+    uint64_t ck = LCE_FNV1A_INIT;
     size_t np;
     int ok = 1;
-    char tmp[4096];
-    if (!t || !path || strlen(path) > sizeof tmp - 16) return LCE_ERR_ARGS;
+    char tmp[LCE__PATH_MAX + 8];
+    if (!t) return LCE_ERR_ARGS;
     np = (size_t)t->npts;
     lce__hdr_pack(t, h);
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    f = fopen(tmp, "wb");
-    if (!f) return LCE_ERR_IO;
-#define LCE__W(ptr, sz) do { ok = ok && fwrite((ptr), 1, (sz), f) == (sz); ck = lce__fnv(ck, (ptr), (sz)); } while (0)
-    LCE__W(h, sizeof h);
-    LCE__W(t->W, sizeof(double) * np);
-    LCE__W(t->P, sizeof(double) * 9 * np);
-    LCE__W(t->ms, sizeof(double) * 15 * np);
-    LCE__W(t->ord, np);
-    LCE__W(t->stage, np);
-    LCE__W(t->imp, sizeof(uint32_t) * np);
-#undef LCE__W
-    ok = ok && fwrite(&ck, 1, 8, f) == 8;
-    ok = (fclose(f) == 0) && ok;
-    if (!ok) { remove(tmp); return LCE_ERR_IO; }
-    if (rename(tmp, path) != 0) { remove(tmp); return LCE_ERR_IO; }
-    return LCE_OK;
+    if (!(f = lce__file_begin(path, tmp))) return path && strlen(path) <= LCE__PATH_MAX ? LCE_ERR_IO : LCE_ERR_ARGS;
+    ok = ok && lce__le_write(f, h, 1, sizeof h, &ck);
+    ok = ok && lce__le_write(f, t->W, 8, np, &ck);
+    ok = ok && lce__le_write(f, t->P, 8, 9 * np, &ck);
+    ok = ok && lce__le_write(f, t->ms, 8, 15 * np, &ck);
+    ok = ok && lce__le_write(f, t->ord, 1, np, &ck);
+    ok = ok && lce__le_write(f, t->stage, 1, np, &ck);
+    ok = ok && lce__le_write(f, t->imp, 4, np, &ck);
+    ok = ok && lce__le_write(f, &ck, 8, 1, NULL);
+    return lce__file_commit(f, tmp, path, ok);
 }
 
-LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, size_t errlen)
+LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, size_t errsize)
 {
     unsigned char h[LCE__TAB_HDR];
     FILE *f;
@@ -4188,8 +4262,8 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
     lce_table_t *t = NULL;
     lce_result r;
     char dummy;
-#define LCE__ERR(code, ...) do { if (err && errlen) snprintf(err, errlen, __VA_ARGS__); if (f) fclose(f); if (t) lce_tab_free(t); return code; } while (0)
-    if (err && errlen) err[0] = 0;
+#define LCE__ERR(code, ...) do { if (err && errsize) snprintf(err, errsize, __VA_ARGS__); if (f) fclose(f); if (t) lce_tab_free(t); return code; } while (0)
+    if (err && errsize) err[0] = 0;
     if (!out || !path) return LCE_ERR_ARGS;
     *out = NULL;
     f = fopen(path, "rb");
@@ -4197,11 +4271,14 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
     if (fread(h, 1, sizeof h, f) != sizeof h) LCE__ERR(LCE_ERR_FORMAT, "%s: truncated header (file shorter than %d bytes)", path, LCE__TAB_HDR);
     if (memcmp(h, lce__tab_magic, 8)) LCE__ERR(LCE_ERR_FORMAT, "%s: not an lce table (bad magic number)", path);
     memcpy(u, h + 8, sizeof u);
+    lce__le_swap(u, 4, 12);
     if (u[1] != 0x01020304u) LCE__ERR(LCE_ERR_FORMAT, "%s: written on a machine of other endianness", path);
     if (u[0] != LCE__TAB_VERSION) LCE__ERR(LCE_ERR_FORMAT, "%s: table format version %u, this lce.h reads version %u", path, (unsigned)u[0], LCE__TAB_VERSION);
     memcpy(&ck, h + 120, 8);
-    if (lce__fnv(LCE__FNV0, h, 120) != ck) LCE__ERR(LCE_ERR_FORMAT, "%s: header checksum mismatch (corrupt header)", path);
+    lce__le_swap(&ck, 8, 1);
+    if (lce_fnv1a(LCE_FNV1A_INIT, h, 120) != ck) LCE__ERR(LCE_ERR_FORMAT, "%s: header checksum mismatch (corrupt header)", path);
     if (u[2] != LCE__TAB_HDR) LCE__ERR(LCE_ERR_FORMAT, "%s: unexpected header size %u", path, (unsigned)u[2]);
+    lce__le_swap(h + 56, 8, 8);                /* the header's doubles and 64-bit integers */
     memcpy(d, h + 56, sizeof d);
     memcpy(&s, h + 96, 8);
     memcpy(&np, h + 104, 8);
@@ -4217,20 +4294,25 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
         if ((uint64_t)fsz > expect) LCE__ERR(LCE_ERR_FORMAT, "%s: %ld bytes, the header's grid needs %llu (trailing data)", path, fsz, (unsigned long long)expect);
     }
     fseek(f, LCE__TAB_HDR, SEEK_SET);
-    ckf = lce__fnv(LCE__FNV0, h, sizeof h);
-#define LCE__R(ptr, sz) do { if (fread((ptr), 1, (sz), f) != (sz)) LCE__ERR(LCE_ERR_FORMAT, "%s: truncated data", path); ckf = lce__fnv(ckf, (ptr), (sz)); } while (0)
-    LCE__R(t->W, sizeof(double) * np);
-    LCE__R(t->P, sizeof(double) * 9 * np);
-    LCE__R(t->ms, sizeof(double) * 15 * np);
-    LCE__R(t->ord, np);
-    LCE__R(t->stage, np);
-    LCE__R(t->imp, sizeof(uint32_t) * np);
+    lce__le_swap(h + 56, 8, 8);                /* back to the file's bytes for the checksum */
+    ckf = lce_fnv1a(LCE_FNV1A_INIT, h, sizeof h);
+#define LCE__R(ptr, w, cnt) do { if (!lce__le_read(f, (ptr), (w), (cnt), &ckf)) LCE__ERR(LCE_ERR_FORMAT, "%s: truncated data", path); } while (0)
+    LCE__R(t->W, 8, np);
+    LCE__R(t->P, 8, 9 * np);
+    LCE__R(t->ms, 8, 15 * np);
+    LCE__R(t->ord, 1, np);
+    LCE__R(t->stage, 1, np);
+    LCE__R(t->imp, 4, np);
 #undef LCE__R
-    if (fread(&ck, 1, 8, f) != 8) LCE__ERR(LCE_ERR_FORMAT, "%s: truncated (no checksum)", path);
+    if (!lce__le_read(f, &ck, 8, 1, NULL)) LCE__ERR(LCE_ERR_FORMAT, "%s: truncated (no checksum)", path);
     if (fread(&dummy, 1, 1, f) == 1) LCE__ERR(LCE_ERR_FORMAT, "%s: trailing data after the checksum", path);
     if (ck != ckf) LCE__ERR(LCE_ERR_FORMAT, "%s: checksum mismatch (corrupt data)", path);
-    for (i = 0; i < (int)np; i++)
-        if (t->ord[i] > 2 || !(t->W[i] - t->W[i] == 0.0)) LCE__ERR(LCE_ERR_FORMAT, "%s: invalid point %d", path, i);
+    for (i = 0; i < (int)np; i++) {
+        int q, finite = lce_m3_isfinite(t->P + 9 * (size_t)i) && t->W[i] - t->W[i] == 0.0;
+        for (q = 0; q < 15; q++) finite = finite && t->ms[15 * (size_t)i + q] - t->ms[15 * (size_t)i + q] == 0.0;
+        if (t->ord[i] > 2 || !finite)
+            LCE__ERR(LCE_ERR_FORMAT, "%s: grid point %d: %s", path, i, t->ord[i] > 2 ? "invalid order" : "non-finite energy, stress or microstructure");
+    }
     fclose(f);
 #undef LCE__ERR
     *out = t;
@@ -4324,15 +4406,12 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
 */
 
 /* ---- 8.1 mesh ----------------------------------------------------------------------------- */
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 static const int lce__fem_perm[6][3] = {{0,1,2},{0,2,1},{1,0,2},{1,2,0},{2,0,1},{2,1,0}};
 
-LCEDEF lce_fem_mesh_opts_t lce_fem_mesh_opts_default(void)
+LCEDEF lce_fem_mesh_options_t lce_fem_mesh_options_default(void)
 {
-    lce_fem_mesh_opts_t o;
+    lce_fem_mesh_options_t o;
     o.L[0] = 0.5; o.L[1] = 0.5; o.L[2] = 0.1;
     o.n[0] = 51; o.n[1] = 51; o.n[2] = 11;
     o.clamp_top = 0;
@@ -4398,7 +4477,7 @@ LCEDEF void lce_fem_free(lce_fem_t *fem)
     memset(fem, 0, sizeof *fem);
 }
 
-LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_opts_t *o)
+LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_options_t *o)
 {
     long n, cell;
     int j, k, c, r, p, a;
@@ -5392,9 +5471,9 @@ LCEDEF void lce_fem_perturb(lce_fem_t *fem, double amp, lce_rng_t *rng)
 
 
 /* ---- 8.3 solvers -------------------------------------------------------------------------- */
-LCEDEF lce_fem_solve_opts_t lce_fem_solve_opts_default(void)
+LCEDEF lce_fem_solve_options_t lce_fem_solve_options_default(void)
 {
-    lce_fem_solve_opts_t o;
+    lce_fem_solve_options_t o;
     memset(&o, 0, sizeof o);
     o.method = LCE_FEM_DAMPED;
     o.rho = 1.0;
@@ -5419,9 +5498,9 @@ LCEDEF void lce_fem_solver_reset(lce_fem_t *fem)
 }
 
 LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
-                                const lce_fem_solve_opts_t *opts, lce_fem_stats_t *st)
+                                const lce_fem_solve_options_t *opts, lce_fem_stats_t *st)
 {
-    lce_fem_solve_opts_t o = opts ? *opts : lce_fem_solve_opts_default();
+    lce_fem_solve_options_t o = opts ? *opts : lce_fem_solve_options_default();
     lce_fem_stats_t s;
     double dt0, gamma, hbar2, Vtot, *u = fem->u, *v = fem->v, *f = fem->f;
     long n3 = 3 * fem->nnodes, a, step0 = fem->steps;
@@ -5694,61 +5773,39 @@ done:
 }
 
 #define LCE__FEM_MAGIC "LCEFEMC1"
-static void lce__fem_fnv(uint64_t *hsh, const void *p, size_t n)
-{
-    const unsigned char *b = (const unsigned char *)p;
-    size_t i;
-    for (i = 0; i < n; i++) { *hsh ^= b[i]; *hsh *= 0x100000001B3ull; }
-}
-static int lce__fem_put(FILE *fp, uint64_t *hsh, const void *p, size_t n)
-{
-    lce__fem_fnv(hsh, p, n);
-    return fwrite(p, 1, n, fp) == n;
-}
-static int lce__fem_get(FILE *fp, uint64_t *hsh, void *p, size_t n)
-{
-    if (fread(p, 1, n, fp) != n) return 0;
-    lce__fem_fnv(hsh, p, n);
-    return 1;
-}
 
-LCEDEF lce_result lce_fem_save(const char *path, const lce_fem_t *fem, const double *extra, int nextra)
+LCEDEF lce_result lce_fem_save(const lce_fem_t *fem, const char *path, const double *extra, int nextra)
 {
-    char tmp[4200];
+    char tmp[LCE__PATH_MAX + 8];
     FILE *fp;
-    uint64_t h = 0xCBF29CE484222325ull;
+    uint64_t h = LCE_FNV1A_INIT;
     int32_t hdr[6];
     double sd[6];
     int ok = 1;
     size_t n3 = 3 * (size_t)fem->nnodes;
-    if (!path || strlen(path) > 4000 || nextra < 0) return LCE_ERR_ARGS;
-    sprintf(tmp, "%s.tmp", path);
-    fp = fopen(tmp, "wb");
-    if (!fp) return LCE_ERR_IO;
+    if (!path || strlen(path) > LCE__PATH_MAX || nextra < 0 || (nextra && !extra)) return LCE_ERR_ARGS;
+    if (!(fp = lce__file_begin(path, tmp))) return LCE_ERR_IO;
     hdr[0] = fem->nx; hdr[1] = fem->ny; hdr[2] = fem->nz; hdr[3] = fem->clamp_top;
     hdr[4] = fem->split | (fem->volumetric << 4); hdr[5] = nextra;
     sd[0] = (double)fem->steps; sd[1] = fem->fire_dt; sd[2] = fem->fire_alpha;
     sd[3] = (double)fem->fire_npos; sd[4] = fem->last_dt; sd[5] = 0;
-    ok &= fwrite(LCE__FEM_MAGIC, 1, 8, fp) == 8;
-    ok &= lce__fem_put(fp, &h, hdr, sizeof hdr);
-    ok &= lce__fem_put(fp, &h, fem->L, sizeof fem->L);
-    ok &= lce__fem_put(fp, &h, fem->Fbar, sizeof fem->Fbar);
-    ok &= lce__fem_put(fp, &h, sd, sizeof sd);
-    if (nextra) ok &= lce__fem_put(fp, &h, extra, nextra * sizeof(double));
-    ok &= lce__fem_put(fp, &h, fem->u, n3 * sizeof(double));
-    ok &= lce__fem_put(fp, &h, fem->v, n3 * sizeof(double));
-    ok &= fwrite(&h, sizeof h, 1, fp) == 1;
-    if (fclose(fp) != 0) ok = 0;
-    if (!ok) { remove(tmp); return LCE_ERR_IO; }
-    if (rename(tmp, path) != 0) { remove(tmp); return LCE_ERR_IO; }
-    return LCE_OK;
+    ok = ok && fwrite(LCE__FEM_MAGIC, 1, 8, fp) == 8;
+    ok = ok && lce__le_write(fp, hdr, 4, 6, &h);
+    ok = ok && lce__le_write(fp, fem->L, 8, 3, &h);
+    ok = ok && lce__le_write(fp, fem->Fbar, 8, 9, &h);
+    ok = ok && lce__le_write(fp, sd, 8, 6, &h);
+    if (nextra) ok = ok && lce__le_write(fp, extra, 8, (size_t)nextra, &h);
+    ok = ok && lce__le_write(fp, fem->u, 8, n3, &h);
+    ok = ok && lce__le_write(fp, fem->v, 8, n3, &h);
+    ok = ok && lce__le_write(fp, &h, 8, 1, NULL);
+    return lce__file_commit(fp, tmp, path, ok);
 }
 
-LCEDEF lce_result lce_fem_load(const char *path, lce_fem_t *fem, double *extra, int maxextra, int *nextra)
+LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, int maxextra, int *nextra)
 {
     FILE *fp;
     char mg[8];
-    uint64_t h = 0xCBF29CE484222325ull, hf;
+    uint64_t h = LCE_FNV1A_INIT, hf;
     int32_t hdr[6];
     double L[3], Fb[9], sd[6], *ex = NULL, *u = NULL, *v = NULL;
     size_t n3 = 3 * (size_t)fem->nnodes;
@@ -5757,19 +5814,19 @@ LCEDEF lce_result lce_fem_load(const char *path, lce_fem_t *fem, double *extra, 
     fp = fopen(path, "rb");
     if (!fp) return LCE_ERR_IO;
     if (fread(mg, 1, 8, fp) != 8 || memcmp(mg, LCE__FEM_MAGIC, 8) != 0) goto done;
-    if (!lce__fem_get(fp, &h, hdr, sizeof hdr)) goto done;
+    if (!lce__le_read(fp, hdr, 4, 6, &h)) goto done;
     if (hdr[0] != fem->nx || hdr[1] != fem->ny || hdr[2] != fem->nz || hdr[3] != fem->clamp_top ||
         hdr[4] != (fem->split | (fem->volumetric << 4)) || hdr[5] < 0 || hdr[5] > 100000000) goto done;
-    if (!lce__fem_get(fp, &h, L, sizeof L)) goto done;
+    if (!lce__le_read(fp, L, 8, 3, &h)) goto done;
     for (a = 0; a < 3; a++) if (fabs(L[a] - fem->L[a]) > 1e-12 * fem->L[a]) goto done;
-    if (!lce__fem_get(fp, &h, Fb, sizeof Fb) || !lce__fem_get(fp, &h, sd, sizeof sd)) goto done;
+    if (!lce__le_read(fp, Fb, 8, 9, &h) || !lce__le_read(fp, sd, 8, 6, &h)) goto done;
     ex = (double *)LCE_MALLOC((hdr[5] + 1) * sizeof(double));
     u = (double *)LCE_MALLOC(n3 * sizeof(double));
     v = (double *)LCE_MALLOC(n3 * sizeof(double));
     if (!ex || !u || !v) { r = LCE_ERR_NOMEM; goto done; }
-    if (hdr[5] && !lce__fem_get(fp, &h, ex, hdr[5] * sizeof(double))) goto done;
-    if (!lce__fem_get(fp, &h, u, n3 * sizeof(double)) || !lce__fem_get(fp, &h, v, n3 * sizeof(double))) goto done;
-    if (fread(&hf, sizeof hf, 1, fp) != 1 || hf != h) goto done;
+    if (hdr[5] && !lce__le_read(fp, ex, 8, (size_t)hdr[5], &h)) goto done;
+    if (!lce__le_read(fp, u, 8, n3, &h) || !lce__le_read(fp, v, 8, n3, &h)) goto done;
+    if (!lce__le_read(fp, &hf, 8, 1, NULL) || hf != h) goto done;
     memcpy(fem->u, u, n3 * sizeof(double));
     memcpy(fem->v, v, n3 * sizeof(double));
     memcpy(fem->Fbar, Fb, sizeof Fb);
@@ -5843,14 +5900,14 @@ LCEDEF const lce_fem_scene_key_t *lce_fem_scene_keys(void) { return lce__fem_key
 LCEDEF void lce_fem_scene_default(lce_fem_scene_t *s)
 {
     memset(s, 0, sizeof *s);
-    s->mesh = lce_fem_mesh_opts_default();
+    s->mesh = lce_fem_mesh_options_default();
     s->mat = lce_material_default(LCE_LAW_NH_SPONT);
     s->mat.mu = 1; s->mat.bulk = -1; /* -1: 100 mu */
     s->mat.lambda_s = 1; s->mat.alpha = 0.05; s->mat.f = 1;
     s->mat.n0[0] = 1; s->mat.n0[1] = 0; s->mat.n0[2] = 0;
     s->ramp = LCE_FEM_RAMP_NONE;
     s->ramp_from = NAN; s->ramp_to = NAN; s->ramp_step = NAN; s->unload_to = NAN;
-    s->solve = lce_fem_solve_opts_default();
+    s->solve = lce_fem_solve_options_default();
     s->solver_auto = 1;
     s->noise = 1e-3; s->noise_each_stage = 1; s->seed = 1;
     s->height = 1; s->svg = 1; s->log = 1; s->summary = 1; s->checkpoint = 1;
@@ -6842,9 +6899,9 @@ LCEDEF lce_result lce_stab_base_state(const lce_material_t *m, double *gamma, lc
     return lce_stab_base_state_fn(lce__stab_mat_pk1, &c, m->bulk, gamma, st);
 }
 
-LCEDEF lce_stab_fd_opts_t lce_stab_fd_default(void)
+LCEDEF lce_stab_fd_options_t lce_stab_fd_options_default(void)
 {
-    lce_stab_fd_opts_t o;
+    lce_stab_fd_options_t o;
     o.h = 1e-4;
     o.richardson = 0;
     o.zero_tol = 0;
@@ -6868,9 +6925,9 @@ static lce_result lce__stab_fd_col(lce_stab_pk1_fn fn, void *ctx, const double F
 }
 
 LCEDEF lce_result lce_stab_moduli_fn(double A[81], lce_stab_pk1_fn fn, void *ctx, const double F0[9],
-                                     const lce_stab_fd_opts_t *o, lce_stab_fd_stats_t *st)
+                                     const lce_stab_fd_options_t *o, lce_stab_fd_stats_t *st)
 {
-    lce_stab_fd_opts_t d = lce_stab_fd_default();
+    lce_stab_fd_options_t d = lce_stab_fd_options_default();
     lce_stab_fd_stats_t loc;
     double A2[81], c1[9], c2[9], err = 0, asym = 0;
     int kl, ij, nz = 0;
@@ -6914,7 +6971,7 @@ LCEDEF lce_result lce_stab_moduli_fn(double A[81], lce_stab_pk1_fn fn, void *ctx
 }
 
 LCEDEF lce_result lce_stab_moduli(double A[81], const lce_material_t *m, const double F0[9],
-                                  const lce_stab_fd_opts_t *o, lce_stab_fd_stats_t *st)
+                                  const lce_stab_fd_options_t *o, lce_stab_fd_stats_t *st)
 {
     lce__stab_matctx c;
     const char *what;
@@ -6922,7 +6979,7 @@ LCEDEF lce_result lce_stab_moduli(double A[81], const lce_material_t *m, const d
     if (r != LCE_OK) return r;
     c.m = m;
     if (!((fabs(m->n0[0]) == 1 || fabs(m->n0[1]) == 1 || fabs(m->n0[2]) == 1))) {
-        lce_stab_fd_opts_t o2 = o ? *o : lce_stab_fd_default();
+        lce_stab_fd_options_t o2 = o ? *o : lce_stab_fd_options_default();
         o2.reflect = 0; /* n0 off the axes: no reflection symmetry of the frame */
         return lce_stab_moduli_fn(A, lce__stab_mat_pk1, &c, F0, &o2, st);
     }
@@ -6943,7 +7000,7 @@ LCEDEF lce_result lce_stab_seeded_eval(const void *ctx, const double F[9], doubl
 }
 
 LCEDEF lce_result lce_stab_relaxed_moduli(double A[81], double *gamma, const lce_table_t *t, double mu,
-                                          double bulk, double f, const lce_stab_fd_opts_t *o,
+                                          double bulk, double f, const lce_stab_fd_options_t *o,
                                           lce_stab_fd_stats_t *st, lce_stab_base_stats_t *bs)
 {
     lce_material_t m;
@@ -7007,9 +7064,9 @@ LCEDEF lce_result lce_stab_moduli_paper(double A[81], int which, int transpose, 
 
 /* ---- sweep and threshold ---- */
 
-LCEDEF lce_stab_sweep_opts_t lce_stab_sweep_default(void)
+LCEDEF lce_stab_sweep_options_t lce_stab_sweep_options_default(void)
 {
-    lce_stab_sweep_opts_t o;
+    lce_stab_sweep_options_t o;
     o.steps = 50;
     o.norm = LCE_STAB_NORM_IMPEDANCE;
     o.refine = 1;
@@ -7036,9 +7093,9 @@ static lce_result lce__stab_at(const double A[81], double th, lce_stab_norm norm
 }
 
 LCEDEF lce_result lce_stab_sweep(double *theta_min, double *eig_min, double *curve, const double A[81],
-                                 const lce_stab_sweep_opts_t *o, lce_stab_sweep_stats_t *st)
+                                 const lce_stab_sweep_options_t *o, lce_stab_sweep_stats_t *st)
 {
-    lce_stab_sweep_opts_t d = lce_stab_sweep_default();
+    lce_stab_sweep_options_t d = lce_stab_sweep_options_default();
     int s, sbest = 0, ev;
     double vbest = 1e300, v, th;
     lce_result r;
@@ -7077,7 +7134,7 @@ LCEDEF lce_result lce_stab_sweep(double *theta_min, double *eig_min, double *cur
     return LCE_OK;
 }
 
-static lce_result lce__stab_g(lce_stab_moduli_at_fn fn, void *ctx, double p, const lce_stab_sweep_opts_t *o,
+static lce_result lce__stab_g(lce_stab_moduli_at_fn fn, void *ctx, double p, const lce_stab_sweep_options_t *o,
                               double *g, double *th)
 {
     double A[81];
@@ -7087,7 +7144,7 @@ static lce_result lce__stab_g(lce_stab_moduli_at_fn fn, void *ctx, double p, con
 }
 
 LCEDEF lce_result lce_stab_find(double *p_c, double *theta_c, lce_stab_moduli_at_fn fn, void *ctx,
-                                double p_a, double p_b, double ptol, const lce_stab_sweep_opts_t *o,
+                                double p_a, double p_b, double ptol, const lce_stab_sweep_options_t *o,
                                 lce_stab_find_stats_t *st)
 {
     double ga, gb, ta, tb, a = p_a, b = p_b;

@@ -123,7 +123,7 @@ static lce_result save_ckpt(run *R, int mid_stage)
     ex[4] = R->elapsed_before + (now_s() - R->t_start); ex[5] = R->nstages; ex[6] = R->nrec;
     ex[7] = R->sc.solve.method; /* the stage's solver (auto picks it at the stage start) */
     for (i = 0; i < R->nrec; i++) memcpy(ex + EXTRA_HEAD + REC_N * i, &R->rec[i], REC_N * sizeof(double));
-    r = lce_fem_save(outp(R, ".ckpt"), &R->fem, ex, n);
+    r = lce_fem_save(&R->fem, outp(R, ".ckpt"), ex, n);
     free(ex);
     R->t_last_ckpt = now_s();
     return r;
@@ -372,14 +372,14 @@ int main(int argc, char **argv)
         double ex[EXTRA_HEAD];
         int nex = 0;
         double *all;
-        r = lce_fem_load(outp(R, ".ckpt"), &R->fem, ex, EXTRA_HEAD, &nex);
+        r = lce_fem_load(&R->fem, outp(R, ".ckpt"), ex, EXTRA_HEAD, &nex);
         if (r != LCE_OK || nex < EXTRA_HEAD || ex[0] != 1 || (int)ex[5] != R->nstages) {
             fprintf(stderr, "lce-fem: cannot resume from %s: %s\n", R->path,
                     r != LCE_OK ? lce_result_string(r) : "written by a different scene/protocol");
             return 3;
         }
         all = (double *)malloc(nex * sizeof(double));
-        lce_fem_load(R->path, &R->fem, all, nex, &nex);
+        lce_fem_load(&R->fem, R->path, all, nex, &nex);
         R->stage = (int)ex[1]; mid = (int)ex[2]; R->total_steps = (long)ex[3];
         R->elapsed_before = ex[4]; R->nrec = (int)ex[6];
         R->sc.solve.method = ex[7] == LCE_FEM_FIRE ? LCE_FEM_FIRE : LCE_FEM_DAMPED;
@@ -388,7 +388,7 @@ int main(int argc, char **argv)
         if (R->stage >= R->nstages) fprintf(stderr, "lce-fem: %s: the run was complete; writing its outputs again\n", R->path);
         else fprintf(stderr, "lce-fem: resuming %s at stage %d/%d%s\n", R->path, R->stage + 1, R->nstages, mid ? " (mid-stage)" : "");
     } else if (R->sc.start[0]) {
-        r = lce_fem_load(R->sc.start, &R->fem, NULL, 0, NULL);
+        r = lce_fem_load(&R->fem, R->sc.start, NULL, 0, NULL);
         if (r != LCE_OK) { fprintf(stderr, "%s: start checkpoint '%s': %s (mesh must match)\n", R->scene_path, R->sc.start, lce_result_string(r)); return 3; }
         lce_fem_solver_reset(&R->fem);
     }

@@ -168,7 +168,7 @@ static lce_result moduli_now(ctx_t *c, double A[81])
     lce_material_t m;
     lce_stab_base_stats_t bs;
     lce_stab_fd_stats_t fs;
-    lce_stab_fd_opts_t fo = lce_stab_fd_default();
+    lce_stab_fd_options_t fo = lce_stab_fd_options_default();
     double F0[9];
     lce_result r;
     if (p->moduli) {
@@ -242,7 +242,7 @@ int main(int argc, char **argv)
     double A[81], *curve = NULL, *curve2 = NULL, thmin, emin, thmin2, emin2;
     lce_stab_sweep_stats_t sst, sst2;
     int ndeg = 0, nnonell = 0, nreg = 0;
-    lce_stab_sweep_opts_t so = lce_stab_sweep_default();
+    lce_stab_sweep_options_t so = lce_stab_sweep_options_default();
     lce_result r;
     FILE *csv = NULL;
     char err[256];

@@ -8,9 +8,9 @@
 
 int main(void)
 {
-    lce_fem_mesh_opts_t mo = lce_fem_mesh_opts_default();
+    lce_fem_mesh_options_t mo = lce_fem_mesh_options_default();
     lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
-    lce_fem_solve_opts_t so = lce_fem_solve_opts_default();
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
     lce_fem_t fem;
     lce_fem_stats_t st;
     lce_rng_t rng;

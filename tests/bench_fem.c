@@ -30,9 +30,9 @@ static void set_threads(int n)
 #endif
 }
 
-static lce_fem_mesh_opts_t mesh(double Lx, double Ly, double Lz, int nx, int ny, int nz)
+static lce_fem_mesh_options_t mesh(double Lx, double Ly, double Lz, int nx, int ny, int nz)
 {
-    lce_fem_mesh_opts_t o = lce_fem_mesh_opts_default();
+    lce_fem_mesh_options_t o = lce_fem_mesh_options_default();
     o.L[0] = Lx; o.L[1] = Ly; o.L[2] = Lz; o.n[0] = nx; o.n[1] = ny; o.n[2] = nz;
     return o;
 }
@@ -55,7 +55,7 @@ static double time_forces(lce_fem_t *fem, const lce_material_t *m, int reps)
 static void bench_tets(void)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.5, 0.5, 0.1, 60, 60, 16);
+    lce_fem_mesh_options_t o = mesh(0.5, 0.5, 0.1, 60, 60, 16);
     lce_rng_t rng;
     struct { const char *name; lce_material_t m; int generic, vol, reps, scalar; } cs[10];
     int c, nc = 0, th;
@@ -114,11 +114,11 @@ static void bench_cbrt(void)
 }
 
 /* relax from the reference state at lambda_s with the given method; report steps, time, energy */
-static void relax_run(const char *what, lce_fem_mesh_opts_t o, lce_material_t m, lce_fem_method meth,
+static void relax_run(const char *what, lce_fem_mesh_options_t o, lce_material_t m, lce_fem_method meth,
                       double ftol, int creased, double *E, long *steps, double *sec)
 {
     lce_fem_t fem;
-    lce_fem_solve_opts_t so = lce_fem_solve_opts_default();
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
     lce_fem_stats_t st;
     lce_rng_t rng;
     double t0;
@@ -152,7 +152,7 @@ static void bench_solvers(void)
     double Ef, Ed, tf, td;
     long sf, sd;
     lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
-    lce_fem_mesh_opts_t o = mesh(0.1, 0.1 / 30, 0.1, 30, 1, 31);
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 30, 0.1, 30, 1, 31);
     m.bulk = 100; m.lambda_s = 2.0; m.n0[0] = 1; m.n0[1] = 0; m.n0[2] = 0;
     printf("\n3. FIRE vs damped dynamics (auto damping 2 omega_1) to ftol, plane-strain slab 30x1x31\n");
     relax_run("flat, reference -> lambda_s 2.0", o, m, LCE_FEM_FIRE, 1e-8, 0, &Ef, &sf, &tf);
@@ -173,9 +173,9 @@ static void bench_convergence(void)
     for (q = 0; q < (int)(sizeof nzs / sizeof nzs[0]); q++) {
         int nz = nzs[q];
         lce_fem_t fem;
-        lce_fem_mesh_opts_t o = mesh(0.1, 0.1 / (nz - 1), 0.1, nz - 1, 1, nz);
+        lce_fem_mesh_options_t o = mesh(0.1, 0.1 / (nz - 1), 0.1, nz - 1, 1, nz);
         lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
-        lce_fem_solve_opts_t so = lce_fem_solve_opts_default();
+        lce_fem_solve_options_t so = lce_fem_solve_options_default();
         lce_fem_stats_t st;
         lce_rng_t rng;
         double t0 = now_s(), h[64], mn = 1e300, mx = -1e300;
@@ -221,14 +221,14 @@ static int blowup(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
 }
 static void bench_dt(void)
 {
-    lce_fem_mesh_opts_t o = mesh(0.2, 0.1, 0.1, 12, 6, 7);
+    lce_fem_mesh_options_t o = mesh(0.2, 0.1, 0.1, 12, 6, 7);
     lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
     double c, last = 0;
     m.bulk = 100; m.lambda_s = 1.5; m.n0[0] = 1; m.n0[1] = 0; m.n0[2] = 0;
     printf("\n5. stability of undamped symplectic Euler (3000 steps from a perturbed state, NH-spont, B = 100 mu):\n   ");
     for (c = 0.5; c < 2.01; c += 0.1) {
         lce_fem_t fem;
-        lce_fem_solve_opts_t so = lce_fem_solve_opts_default();
+        lce_fem_solve_options_t so = lce_fem_solve_options_default();
         lce_fem_stats_t st;
         lce_rng_t rng;
         double E0;

@@ -24,7 +24,7 @@ static lce_result nh_at(void *c, double ls, double A[81])
 {
     nhctx *x = (nhctx *)c;
     lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
-    lce_stab_fd_opts_t o = lce_stab_fd_default();
+    lce_stab_fd_options_t o = lce_stab_fd_options_default();
     double F0[9], g;
     lce_result r;
     m.bulk = x->B; m.lambda_s = ls;
@@ -39,7 +39,7 @@ typedef struct { const lce_table_t *t; double h; int exact; long calls; } mixctx
 static lce_result mix_at(void *c, double f, double A[81])
 {
     mixctx *x = (mixctx *)c;
-    lce_stab_fd_opts_t o = lce_stab_fd_default();
+    lce_stab_fd_options_t o = lce_stab_fd_options_default();
     o.h = x->h;
     x->calls++;
     if (x->exact) return lce_stab_relaxed_moduli(A, NULL, x->t, 1.0, 100.0, f, &o, NULL, NULL);
@@ -60,7 +60,7 @@ int main(void)
 {
     double A[81], v, t0, t1, th, e, pc, tc;
     int i, n = 2000;
-    lce_stab_sweep_opts_t so = lce_stab_sweep_default();
+    lce_stab_sweep_options_t so = lce_stab_sweep_options_default();
     nhctx nc;
     const char *tp = getenv("LCE_STAB_TABLE");
     lce_table_t *tab = NULL, *tiny = NULL;

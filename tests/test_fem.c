@@ -10,9 +10,9 @@
 #include <omp.h>
 #endif
 
-static lce_fem_mesh_opts_t mesh(double Lx, double Ly, double Lz, int nx, int ny, int nz)
+static lce_fem_mesh_options_t mesh(double Lx, double Ly, double Lz, int nx, int ny, int nz)
 {
-    lce_fem_mesh_opts_t o = lce_fem_mesh_opts_default();
+    lce_fem_mesh_options_t o = lce_fem_mesh_options_default();
     o.L[0] = Lx; o.L[1] = Ly; o.L[2] = Lz; o.n[0] = nx; o.n[1] = ny; o.n[2] = nz;
     return o;
 }
@@ -44,7 +44,7 @@ static int cmp3(const void *a, const void *b)
 static void test_mesh(int nx, int ny, int nz, int split)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.3, 0.2, 0.1, nx, ny, nz);
+    lce_fem_mesh_options_t o = mesh(0.3, 0.2, 0.1, nx, ny, nz);
     long t, nf, i, bad = 0, boundary = 0, nonmatch = 0;
     long *faces;
     double msum = 0;
@@ -92,7 +92,7 @@ static void test_mesh(int nx, int ny, int nz, int split)
 static void test_fd(lce_material_t m, int volumetric, const char *name)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.5, 0.4, 0.3, 5, 4, 4);
+    lce_fem_mesh_options_t o = mesh(0.5, 0.4, 0.3, 5, 4, 4);
     lce_rng_t rng;
     double E, err = 0, fs = 0;
     long a;
@@ -120,7 +120,7 @@ static void test_fd(lce_material_t m, int volumetric, const char *name)
 static void test_fast_vs_generic(void)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.5, 0.4, 0.3, 6, 5, 5);
+    lce_fem_mesh_options_t o = mesh(0.5, 0.4, 0.3, 6, 5, 5);
     lce_rng_t rng;
     double E1, E2, *f1;
     int v, law;
@@ -167,7 +167,7 @@ static void test_vector_vs_scalar(void)
     for (nx = 6; nx <= 7; nx++)
         for (v = 0; v < 2; v++)
             for (law = 0; law < 3; law++) {
-                lce_fem_mesh_opts_t o = mesh(0.5, 0.4, 0.3, nx, 5, 4);
+                lce_fem_mesh_options_t o = mesh(0.5, 0.4, 0.3, nx, 5, 4);
                 lce_material_t m = nhs(1.7);
                 long a;
                 double d = 0;
@@ -197,7 +197,7 @@ static void test_vector_vs_scalar(void)
 static void test_plugin_law(void)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.5, 0.4, 0.3, 6, 5, 5);
+    lce_fem_mesh_options_t o = mesh(0.5, 0.4, 0.3, 6, 5, 5);
     lce_material_t ni = lce_material_default(LCE_LAW_NI), us;
     lce_lam_ni_t ctx;
     lce_rng_t rng;
@@ -250,7 +250,7 @@ static void test_cos_acos3(void)
 static void test_patch(int volumetric)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.4, 0.3, 0.2, 6, 5, 5);
+    lce_fem_mesh_options_t o = mesh(0.4, 0.3, 0.2, 6, 5, 5);
     lce_material_t m = nhs(1.6);
     double F[9] = {1.05, 0.03, -0.02, 0.01, 0.97, 0.04, 0.02, -0.03, 1.08}, P[9], W, *share;
     double scale, err_int = 0, err_top = 0;
@@ -321,7 +321,7 @@ static double mode_energy(lce_fem_t *fem, const lce_material_t *m, int mx, int m
 static void test_symmetry(void)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.4, 0.4, 0.1, 16, 16, 6);
+    lce_fem_mesh_options_t o = mesh(0.4, 0.4, 0.1, 16, 16, 6);
     lce_material_t m = nhs(1.8);
     double E0, ep, em, rel_m = 1, rel_k = 0;
     int sp;
@@ -345,7 +345,7 @@ static void test_symmetry(void)
 static void test_inverted(void)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.4, 0.3, 0.2, 6, 5, 5);
+    lce_fem_mesh_options_t o = mesh(0.4, 0.3, 0.2, 6, 5, 5);
     lce_material_t m = nhs(1.2);
     long node;
     int nd[4], c, found = 0;
@@ -367,7 +367,7 @@ static void test_threads(void)
 {
 #ifdef _OPENMP
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.5, 0.5, 0.1, 31, 27, 7); /* odd counts: the extra colour */
+    lce_fem_mesh_options_t o = mesh(0.5, 0.5, 0.1, 31, 27, 7); /* odd counts: the extra colour */
     lce_material_t m = nhs(1.7), ni = lce_material_default(LCE_LAW_NI);
     lce_rng_t rng;
     double E1, E2, *f1;
@@ -412,9 +412,9 @@ static int track(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
 static void test_energy(void)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.2, 0.1, 0.1, 8, 4, 6);
+    lce_fem_mesh_options_t o = mesh(0.2, 0.1, 0.1, 8, 4, 6);
     lce_material_t m = nhs(1.3);
-    lce_fem_solve_opts_t so = lce_fem_solve_opts_default();
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
     lce_fem_stats_t st;
     lce_rng_t rng;
     etrack T;
@@ -451,9 +451,9 @@ static int stop_at(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
 static void test_resume(void)
 {
     lce_fem_t a, b;
-    lce_fem_mesh_opts_t o = mesh(0.2, 0.05, 0.1, 12, 3, 7);
+    lce_fem_mesh_options_t o = mesh(0.2, 0.05, 0.1, 12, 3, 7);
     lce_material_t m = nhs(1.6);
-    lce_fem_solve_opts_t so = lce_fem_solve_opts_default();
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
     lce_fem_stats_t s1, s2;
     lce_rng_t rng;
     long when = 137;
@@ -461,7 +461,7 @@ static void test_resume(void)
     int nex = 0, meth;
     const char *path = "/tmp/lce_test_fem.ckpt";
     for (meth = 0; meth < 2; meth++) {
-        so = lce_fem_solve_opts_default();
+        so = lce_fem_solve_options_default();
         so.method = meth ? LCE_FEM_DAMPED : LCE_FEM_FIRE;
         so.ftol = 1e-7;
         lce_fem_create(&a, &o); lce_fem_create(&b, &o);
@@ -470,10 +470,10 @@ static void test_resume(void)
         CHECK(lce_fem_relax(&a, &m, &so, &s1) == LCE_OK);
         so.monitor = stop_at; so.monitor_ctx = &when; so.monitor_every = 1;
         CHECK(lce_fem_relax(&b, &m, &so, &s2) == LCE_ERR_INTERRUPTED);
-        CHECK(lce_fem_save(path, &b, ex, 3) == LCE_OK);
+        CHECK(lce_fem_save(&b, path, ex, 3) == LCE_OK);
         lce_fem_free(&b);
         lce_fem_create(&b, &o);
-        CHECK(lce_fem_load(path, &b, ex2, 3, &nex) == LCE_OK && nex == 3 && ex2[2] == 3);
+        CHECK(lce_fem_load(&b, path, ex2, 3, &nex) == LCE_OK && nex == 3 && ex2[2] == 3);
         CHECK(b.steps == when);
         so.monitor = NULL;
         CHECK(lce_fem_relax(&b, &m, &so, &s2) == LCE_OK);
@@ -484,14 +484,14 @@ static void test_resume(void)
     /* a truncated or foreign checkpoint is refused */
     {
         FILE *fp = fopen(path, "r+b");
-        lce_fem_mesh_opts_t o2 = mesh(0.2, 0.05, 0.1, 12, 3, 8);
+        lce_fem_mesh_options_t o2 = mesh(0.2, 0.05, 0.1, 12, 3, 8);
         if (fp) { fseek(fp, 100, SEEK_SET); fputc(0x5a, fp); fclose(fp); }
         lce_fem_create(&a, &o);
-        CHECK(lce_fem_load(path, &a, NULL, 0, NULL) == LCE_ERR_FORMAT);
-        lce_fem_save(path, &a, NULL, 0);
+        CHECK(lce_fem_load(&a, path, NULL, 0, NULL) == LCE_ERR_FORMAT);
+        lce_fem_save(&a, path, NULL, 0);
         lce_fem_create(&b, &o2);
-        CHECK(lce_fem_load(path, &b, NULL, 0, NULL) == LCE_ERR_FORMAT);
-        CHECK(lce_fem_load("/nonexistent/x.ckpt", &b, NULL, 0, NULL) == LCE_ERR_IO);
+        CHECK(lce_fem_load(&b, path, NULL, 0, NULL) == LCE_ERR_FORMAT);
+        CHECK(lce_fem_load(&b, "/nonexistent/x.ckpt", NULL, 0, NULL) == LCE_ERR_IO);
         lce_fem_free(&a); lce_fem_free(&b);
     }
     remove(path);
@@ -558,9 +558,9 @@ static double amp_t(lce_fem_t *fem)
 static void test_crease(void)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.1, 0.1 / 30, 0.1, 30, 1, 31);
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 30, 0.1, 30, 1, 31);
     lce_material_t m = nhs(2.0);
-    lce_fem_solve_opts_t so = lce_fem_solve_opts_default();
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
     lce_fem_stats_t st;
     lce_rng_t rng;
     double a20, a242, a215, aflat215;

@@ -111,7 +111,7 @@ static void test_biot(void)
        FD error ~1e-7: tolerance 2e-4 relative. B = 100 mu: slightly lower (the paper's B). */
     nhctx c;
     double ls1, th1, ls2, th2, rb = biot_ratio();
-    lce_stab_sweep_opts_t o = lce_stab_sweep_default();
+    lce_stab_sweep_options_t o = lce_stab_sweep_options_default();
     o.steps = 20;
     c.B = 1e5;
     CHECK(lce_stab_find(&ls1, &th1, nh_at, &c, 1.8, 2.8, 1e-7, &o, NULL) == LCE_OK);
@@ -275,7 +275,7 @@ static void test_rotation(void)
 static void test_sweep_api(void)
 {
     double A[81], th, e, curve[11];
-    lce_stab_sweep_opts_t o = lce_stab_sweep_default();
+    lce_stab_sweep_options_t o = lce_stab_sweep_options_default();
     o.steps = 10;
     CHECK(lce_stab_moduli_paper(A, LCE_STAB_PAPER_FC, 1, NULL) == LCE_OK);
     CHECK(lce_stab_sweep(&th, &e, curve, A, &o, NULL) == LCE_OK);

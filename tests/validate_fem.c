@@ -27,7 +27,7 @@ typedef struct stage_out { double ls, amp, angle, wl, epv, frac; long steps; int
 static stage_out stage(lce_fem_t *fem, lce_material_t *m, double ls, double noise, uint64_t k,
                        long max_steps, double ftol)
 {
-    lce_fem_solve_opts_t so = lce_fem_solve_opts_default();
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
     lce_fem_stats_t st;
     lce_fem_pattern_t pat;
     stage_out o;
@@ -80,9 +80,9 @@ static stage_out stage(lce_fem_t *fem, lce_material_t *m, double ls, double nois
     return o;
 }
 
-static lce_fem_mesh_opts_t mesh(double Lx, double Ly, double Lz, int nx, int ny, int nz, int top)
+static lce_fem_mesh_options_t mesh(double Lx, double Ly, double Lz, int nx, int ny, int nz, int top)
 {
-    lce_fem_mesh_opts_t o = lce_fem_mesh_opts_default();
+    lce_fem_mesh_options_t o = lce_fem_mesh_options_default();
     o.L[0] = Lx; o.L[1] = Ly; o.L[2] = Lz; o.n[0] = nx; o.n[1] = ny; o.n[2] = nz; o.clamp_top = top;
     return o;
 }
@@ -91,7 +91,7 @@ static void part_a(void)
 {
     static const double load[] = {2.0, 2.2, 2.3, 2.36, 2.42}, unload[] = {2.3, 2.2, 2.1, 2.0, 1.9, 1.8};
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.1, 0.05, 0.1, 30, 15, 31, 0);
+    lce_fem_mesh_options_t o = mesh(0.1, 0.05, 0.1, 30, 15, 31, 0);
     lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
     stage_out s[16];
     int q, n = 0, onset = -1, vanish = -1;
@@ -123,7 +123,7 @@ static void part_a(void)
 static void part_bc(int top)
 {
     lce_fem_t fem;
-    lce_fem_mesh_opts_t o = mesh(0.125, 0.125, 0.025, 26, 26, 6, top);
+    lce_fem_mesh_options_t o = mesh(0.125, 0.125, 0.025, 26, 26, 6, top);
     lce_material_t m = lce_material_default(LCE_LAW_NI);
     stage_out s;
     double ls, t0 = now_s();

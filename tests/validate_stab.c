@@ -45,7 +45,7 @@ typedef struct { const lce_table_t *t; double h; int transpose; } mixctx;
 static lce_result mix_at(void *c, double f, double A[81])
 {
     mixctx *x = (mixctx *)c;
-    lce_stab_fd_opts_t o = lce_stab_fd_default();
+    lce_stab_fd_options_t o = lce_stab_fd_options_default();
     lce_result r;
     o.h = x->h;
     r = lce_stab_relaxed_moduli(A, NULL, x->t, 1.0, 100.0, f, &o, NULL, NULL);
@@ -55,7 +55,7 @@ static lce_result mix_at(void *c, double f, double A[81])
 
 static void sweep2(const double A[81], int steps, double *t1, double *e1, double *t2, double *e2)
 {
-    lce_stab_sweep_opts_t o = lce_stab_sweep_default();
+    lce_stab_sweep_options_t o = lce_stab_sweep_options_default();
     o.steps = steps;
     lce_stab_sweep(t1, e1, NULL, A, &o, NULL);
     o.norm = LCE_STAB_NORM_PAPER;
@@ -65,7 +65,7 @@ static void sweep2(const double A[81], int steps, double *t1, double *e1, double
 int main(void)
 {
     double A[81], v, pc, tc, t1, e1, t2, e2;
-    lce_stab_sweep_opts_t so = lce_stab_sweep_default();
+    lce_stab_sweep_options_t so = lce_stab_sweep_options_default();
     nhctx nc;
     int i, w, t, k;
 
