@@ -68,8 +68,9 @@
        default policy re-minimises exactly, counted by lce_tab_out_of_range. The table stress is
        the volume average of the variants' stresses (SI "Computation of the stress"): use it, not
        finite differences of the interpolated energy (one order less accurate near equal stretches).
-     - Explicit time step (section 8): dt = c h sqrt(rho / (B + 4 mu / 3)), h the smallest mesh
-       spacing, c documented there.
+     - Explicit time step (section 8): dt = c h sqrt(rho / (B + 4 mu_eff / 3)), h the smallest
+       mesh spacing, mu_eff = mu max(lambda_s, lambda_s^-2) the stiffest shear modulus of the
+       laws here, c = 0.5 by default (the undamped integrator is stable to c = 1.0 on this mesh).
      - Stability (section 9): moduli by central differences of the stress (step h, error ~h^2);
        stability from the surface impedance built on an orthonormal basis of the decaying
        invariant subspace (no eigenvectors, so repeated roots are safe). Moduli below 1e-10 count
@@ -186,15 +187,15 @@ LCEDEF int    lce_m3_isfinite(const double a[9]);
      instead of losing it against the trace. Scaling makes any magnitude (1e-150..1e150) safe.
    Accuracy: residual |A v_k - w_k v_k| <= 8 eps |A|_F, |V^T V - I| <= 8 eps, eigenvalue errors
      <= 8 eps |A - tr(A)/3 I|_F (absolute, so the splitting of a near-multiple of I is accurate).
-   Cost: ~ 4 sweeps of 3 rotations, about 0.3 us. Returns LCE_OK, or LCE_ERR_NAN for a
+   Cost: ~ 4 sweeps of 3 rotations. Returns LCE_OK, or LCE_ERR_NAN for a
      non-finite input (outputs then NaN), LCE_ERR_NOCONV if 50 sweeps did not converge (never
      observed; result is the last iterate). */
 LCEDEF lce_result lce_eig3_sym(const double A[9], double w[3], double V[9]);
 /* lce_eig3_sym_fast: analytic path (trigonometric roots of the deviator's characteristic cubic,
      eigenvectors from cross products of rows of A - w I), accurate to ~1e-15 |A| in eigenvalues.
      Its eigenvectors lose accuracy as eps |A| / gap, so when any gap between eigenvalues is below
-     1e-5 |dev A| it falls back to lce_eig3_sym (returned flag *fallback = 1, may be NULL).
-     Same contract and accuracy as lce_eig3_sym; 2-4x faster on well-separated spectra. */
+     1e-2 |dev A| it falls back to lce_eig3_sym (returned flag *fallback = 1, may be NULL).
+     Same contract and accuracy as lce_eig3_sym; cheaper on well-separated spectra (make bench). */
 LCEDEF lce_result lce_eig3_sym_fast(const double A[9], double w[3], double V[9], int *fallback);
 /* lce_svd3: F = U diag(s) V^T with s ascending in magnitude, U, V rotations (det +1). For
      det F < 0, s[0] is negative (the reflection is carried by the smallest stretch). The smallest
@@ -529,7 +530,7 @@ LCEDEF lce_result lce_tab_eval(const lce_table_t *t, const double n0[3], const d
    so finite differences around a base state stay on one minimisation branch.
    P is the volume average of the variants' stresses (= dW/dF at the minimiser). st may be NULL.
    For finite-difference moduli: call once at the base F0 with seed NULL, then at every
-   F0 + h E with seed = micro.l of the base. Thread-safe. Cost ~0.5 ms per CG. */
+   F0 + h E with seed = micro.l of the base. Thread-safe. Cost: one to ~20 laminate CG runs. */
 LCEDEF lce_result lce_tab_exact(const lce_table_t *t, const double n0[3], const double F[9],
                                 const double *seed, double *W, double P[9], lce_tab_micro_t *micro,
                                 lce_opt_stats_t *st);
@@ -630,10 +631,8 @@ LCEDEF void lce_fem_node_ref(const lce_fem_t *fem, long node, double X[3]);
 /* lce_fem_forces: total energy E = sum V0 W(F) at displacement u (3 nnodes) and, if f is not
    NULL, the forces f = -dE/du (zero on clamped nodes). f == NULL evaluates energies only.
    Returns LCE_OK, or LCE_ERR_INVERTED / LCE_ERR_NAN with fem->fail naming the element, or an
-   error from the law (LCE_ERR_RANGE of a table). Cost per tet on one thread here (make bench):
-   ~20 ns NH-spont with nodal J (~15 ns element J), ~85-92 ns W_NI (inlined; ~260 ns through
-   lce_law_pk1), ~2.5 us R2 (table); 2 threads: 1.5-1.6x for NH (the two passes' colour
-   barriers and memory traffic), ~1.9x for W_NI. */
+   error from the law (LCE_ERR_RANGE of a table). Cost: O(ntets); NH, NH-spont and W_NI use
+   inlined kernels, other laws go through lce_law_pk1 (per-tet costs: make bench). */
 LCEDEF lce_result lce_fem_forces(lce_fem_t *fem, const lce_material_t *m, const double *u,
                                  double *f, double *E);
 /* per-tet J, energy density W and director (3 per tet, current frame; zeros if the law has
@@ -854,8 +853,7 @@ LCEDEF lce_result lce_stab_moduli_fn(double A[81], lce_stab_pk1_fn fn, void *ctx
    evaluation (base-state iterations and the 36 FD points) is ONE CG seeded from it, so all points
    follow one minimisation branch (an unseeded multi-start could jump between equivalent variants
    and corrupt the differences). Material: f W_R (table, scaled by mu) + (1-f) W_NH, bulk wrapper B.
-   *gamma, bs, st may be NULL. Cost ~ (3 x base iterations + 36) CG runs (~0.5 ms each for the
-   SI's rank-2 laminate). Returns LCE_OK or the first table / law error. */
+   *gamma, bs, st may be NULL. Cost ~ (3 x base iterations + 36) laminate CG runs. Returns LCE_OK or the first table / law error. */
 typedef struct lce_stab_seeded {
     const lce_table_t *tab;
     double seed[15];     /* microstructure (frame of F) every evaluation starts from */
@@ -891,7 +889,7 @@ LCEDEF lce_result lce_stab_moduli_paper(double A[81], int which, int transpose, 
      to 4e-9 from FD moduli with error 2e-8 (tests). Near |Re q| -> 0 (loss of ellipticity) the
      decaying subspace itself is ill-conditioned. If the form is not Hermitian to 1e-8 or the
      shifted pencil is singular (a singular pencil), A + delta max|A| (d_ik d_jl) is used with
-     delta = 1e-10, 1e-9, 1e-8, 1e-7 (first that passes; info.regularized). Cost ~ 10 us. */
+     delta = 1e-10, 1e-9, 1e-8, 1e-7 (first that passes; info.regularized). Cost: one 6x6 Schur form. */
 LCEDEF lce_result lce_stab_eval(double *min_eig, const double A[81], double theta, lce_stab_norm norm,
                                 lce_stab_info_t *info);
 /* lce_stab_impedance: the 3x3 Hermitian impedance Z (t0 = Z U0, row-major, real and imaginary parts)
@@ -3929,7 +3927,6 @@ static lce_result lce__tab_point_paper(const lce_table_t *t, const lce_table_t *
                                        long i, double *Wout, double *Pout, double *lout,
                                        unsigned char *ordout, long *nev);
 
-/* wall-clock seconds (OpenMP timer if available, else processor time) */
 
 LCEDEF lce_result lce_tab_build(lce_table_t **tp, const lce_tab_options_t *opt, lce_tab_stats_t *stats)
 {
@@ -4359,11 +4356,8 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
      cuboid of an odd row and other compilers use the scalar kernel). W_NI runs the six tets
      of a cuboid in three phases so their long dependency chains (sqrt, cos(acos(r)/3),
      division) overlap, with cos(acos(r)/3) by a fit plus a Halley step instead of libm. The
-     nodal volumes are a separate sweep (it must finish before any pressure is known); it
-     costs ~4-5 ns per tet of the ~20. Measured per tet on one thread, 60x60x16 nodes, quiet
-     machine (make bench; shared cores: up to +25% under load), gcc 12 / clang 14: NH-spont
-     nodal J 20 / 18 ns, element J 15 / 14 ns (the scalar kernel: 30 ns nodal); W_NI nodal
-     91 / 83 ns, element 86 / 79 ns. Before this layout: 43, 31 and 160-195 ns.
+     nodal volumes are a separate sweep (it must finish before any pressure is known).
+     Per-tet costs of each kernel and layout: build/bench_fem (make bench).
    VOLUMETRIC TERM. With bulk B > 0 the wrapper W(F J^-1/3) + B/2 (J-1)^2 (SI (S3)) is split:
      the isochoric part per element, the bulk part on nodes (LCE_FEM_VOL_NODAL, default, as in
      the paper's code of Tallinen et al.): E_vol = sum_n V0_n B/2 (J_n - 1)^2 with the nodal
@@ -4390,11 +4384,9 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
      Default damping gamma = 2 omega_1, omega_1 = pi/(2 Lz) sqrt(mu_eff/rho) (the lowest
      shear mode of the clamped slab: critical damping of the slowest mode).
      FIRE (Bitzek et al. 2006, with the FIRE 2.0 half-step back on P < 0) reaches the same
-     equilibria with adaptive step and damping. Measured (make bench, plane-strain 30x1x31):
-     relaxing from the reference state FIRE needs 3.1-3.7x fewer steps than damped dynamics
-     (same E/V to 1e-14); but in the creased state (2.42 -> 2.5) it needs ~100000 steps where
-     damped dynamics needs ~3500, so damped dynamics is the library default; conversely FIRE
-     grows a crease out of a flat, noisy state ~5x faster. lce-fem's "solver = auto" (default)
+     equilibria with adaptive step and damping. Relaxing from the reference state FIRE needs a
+     few times fewer steps than damped dynamics (same E/V), but in a creased state it can need
+     far more (step counts: make bench), so damped dynamics is the library default. lce-fem's "solver = auto" (default)
      therefore uses FIRE for a stage that starts flat and damped dynamics once patterned.
      Near an instability the flat state is a saddle with tiny forces: use a small ftol (1e-8)
      and a perturbation of a few % of hz, or the solver stops on the saddle.
@@ -4553,9 +4545,8 @@ LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_options_t *o
 /* J^-1/3: for |J-1| <= 1/4 the series 1 - d/3 + 2d^2/9 - 14d^3/81 (d = J-1, error below
    35 d^4/243) and Halley-type corrections y <- y (1 + e/3 + 2e^2/9), e = 1 - J y^3 (cubic
    convergence): one suffices for |d| <= 0.05 (error ~1e-17), two up to 0.25, and two are
-   always done (no data-dependent branch: a mispredicted one cost ~4 ns per tet when |J-1|
-   straddles 0.05, as in the benchmark's noisy state); elsewhere 1/cbrt. Within 2 ulp of
-   1/cbrt (tested); ~3x cheaper than pow(J, -1/3). */
+   always done (no data-dependent branch, which mispredicts when |J-1| straddles 0.05, as in
+   a noisy state); elsewhere 1/cbrt. Within 2 ulp of 1/cbrt (tested); cheaper than pow. */
 LCE__FEM_INLINE double lce__fem_invcbrt(double J)
 {
     double d = J - 1.0, y, e;
@@ -4616,7 +4607,7 @@ static void lce__fem_law_setup(lce__fem_law *K, const lce_material_t *m, const l
 }
 
 /* cos(acos(r) / 3) for r in [-1, 1] (the largest root of 4 c^3 - 3 c = r) without acos and
-   cos (~40 ns of the W_NI tet): a degree-6 fit in s = sqrt((1 + r)/2), on which the root is
+   cos (the longest latency chain of the W_NI tet): a degree-6 fit in s = sqrt((1 + r)/2), on which the root is
    analytic (error <= 1.9e-7), then one Halley step on 4 c^3 - 3 c - r (cubic convergence:
    error ~1e-18 for c > 0.55). Below c = 0.55 (r < -0.976: the two largest eigenvalues nearly
    coincide, where 12 c^2 - 3 -> 0 slows any root polish) it uses acos and cos. Within 1.5 ulp
@@ -4834,49 +4825,61 @@ LCE__FEM_INLINE void lce__fem_edge_scatter(double Q[12][3], const double w[3], d
     LCE__FEM_SCATTER(double, Q, w, V0, Fc);
 }
 
-/* NH / NH-spont tet from its edge columns X, Y, Z (F = [X Y Z]): cof F = [Y x Z, Z x X, X x Y],
-   J = X . (Y x Z), I1 = tr(F G F^T), (F G) e_d = a F e_d + b n0_d (F n0) (= g_d F e_d when n0
-   is on an axis). Phase 1: cof, J, I1 (and F n0). */
-LCE__FEM_INLINE void lce__fem_nh_tet1(const lce__fem_law *K, const double *X, const double *Y,
-                                      const double *Z, double C[3][3], double *J, double *I1, double Fn[3])
-{
-    C[0][0] = Y[1] * Z[2] - Y[2] * Z[1]; C[0][1] = Y[2] * Z[0] - Y[0] * Z[2]; C[0][2] = Y[0] * Z[1] - Y[1] * Z[0];
-    C[1][0] = Z[1] * X[2] - Z[2] * X[1]; C[1][1] = Z[2] * X[0] - Z[0] * X[2]; C[1][2] = Z[0] * X[1] - Z[1] * X[0];
-    C[2][0] = X[1] * Y[2] - X[2] * Y[1]; C[2][1] = X[2] * Y[0] - X[0] * Y[2]; C[2][2] = X[0] * Y[1] - X[1] * Y[0];
-    *J = X[0] * C[0][0] + X[1] * C[0][1] + X[2] * C[0][2];
-    if (K->diag) {
-        *I1 = K->g[0] * (X[0] * X[0] + X[1] * X[1] + X[2] * X[2]) +
-              K->g[1] * (Y[0] * Y[0] + Y[1] * Y[1] + Y[2] * Y[2]) +
-              K->g[2] * (Z[0] * Z[0] + Z[1] * Z[1] + Z[2] * Z[2]);
-    } else {
-        Fn[0] = X[0] * K->n0[0] + Y[0] * K->n0[1] + Z[0] * K->n0[2];
-        Fn[1] = X[1] * K->n0[0] + Y[1] * K->n0[1] + Z[1] * K->n0[2];
-        Fn[2] = X[2] * K->n0[0] + Y[2] * K->n0[1] + Z[2] * K->n0[2];
-        *I1 = K->a * (X[0] * X[0] + X[1] * X[1] + X[2] * X[2] + Y[0] * Y[0] + Y[1] * Y[1] + Y[2] * Y[2] +
-                      Z[0] * Z[0] + Z[1] * Z[1] + Z[2] * Z[2]) +
-              K->b * (Fn[0] * Fn[0] + Fn[1] * Fn[1] + Fn[2] * Fn[2]);
-    }
+/* NH / NH-spont tet from its edge columns X, Y, Z (F = [X Y Z]): cof F = [Y x Z, Z x X,
+   X x Y], J = X . (Y x Z), I1 = tr(F G F^T), (F G) e_d = a F e_d + b n0_d (F n0) (= g_d F e_d
+   when n0 is on an axis). Phase 1 computes cof, J, I1 (and F n0); phase 3 adds
+   P e_d = c2 (F G) e_d + sc cof F e_d to the edge sums QX, QY, QZ (bit d of `set`: the tet is
+   the first of edge column d, so Q = instead of +=). One text for both element types T:
+   double (one cuboid) and the two-lane lce__v2 (two cuboids), so the lanes do exactly the
+   scalar kernel's operations in its order. */
+#define LCE__FEM_DEFINE_NH_TET(T, TET1, TET3) \
+LCE__FEM_INLINE void TET1(const lce__fem_law *K, const T *X, const T *Y, const T *Z, T C[3][3], \
+                          T *J, T *I1, T Fn[3]) \
+{ \
+    C[0][0] = Y[1] * Z[2] - Y[2] * Z[1]; C[0][1] = Y[2] * Z[0] - Y[0] * Z[2]; C[0][2] = Y[0] * Z[1] - Y[1] * Z[0]; \
+    C[1][0] = Z[1] * X[2] - Z[2] * X[1]; C[1][1] = Z[2] * X[0] - Z[0] * X[2]; C[1][2] = Z[0] * X[1] - Z[1] * X[0]; \
+    C[2][0] = X[1] * Y[2] - X[2] * Y[1]; C[2][1] = X[2] * Y[0] - X[0] * Y[2]; C[2][2] = X[0] * Y[1] - X[1] * Y[0]; \
+    *J = X[0] * C[0][0] + X[1] * C[0][1] + X[2] * C[0][2]; \
+    if (K->diag) { \
+        *I1 = K->g[0] * (X[0] * X[0] + X[1] * X[1] + X[2] * X[2]) + \
+              K->g[1] * (Y[0] * Y[0] + Y[1] * Y[1] + Y[2] * Y[2]) + \
+              K->g[2] * (Z[0] * Z[0] + Z[1] * Z[1] + Z[2] * Z[2]); \
+    } else { \
+        Fn[0] = X[0] * K->n0[0] + Y[0] * K->n0[1] + Z[0] * K->n0[2]; \
+        Fn[1] = X[1] * K->n0[0] + Y[1] * K->n0[1] + Z[1] * K->n0[2]; \
+        Fn[2] = X[2] * K->n0[0] + Y[2] * K->n0[1] + Z[2] * K->n0[2]; \
+        *I1 = K->a * (X[0] * X[0] + X[1] * X[1] + X[2] * X[2] + Y[0] * Y[0] + Y[1] * Y[1] + Y[2] * Y[2] + \
+                      Z[0] * Z[0] + Z[1] * Z[1] + Z[2] * Z[2]) + \
+              K->b * (Fn[0] * Fn[0] + Fn[1] * Fn[1] + Fn[2] * Fn[2]); \
+    } \
+} \
+LCE__FEM_INLINE void TET3(const lce__fem_law *K, const T *X, const T *Y, const T *Z, const T C[3][3], \
+                          const T Fn[3], T c2, T sc, T *QX, T *QY, T *QZ, int set) \
+{ \
+    T px[3], py[3], pz[3]; \
+    int r; \
+    if (K->diag) { \
+        const T sx = c2 * K->g[0], sy = c2 * K->g[1], sz = c2 * K->g[2]; \
+        for (r = 0; r < 3; r++) { \
+            px[r] = sx * X[r] + sc * C[0][r]; \
+            py[r] = sy * Y[r] + sc * C[1][r]; \
+            pz[r] = sz * Z[r] + sc * C[2][r]; \
+        } \
+    } else { \
+        const T s = c2 * K->a, tx = c2 * K->b * K->n0[0], ty = c2 * K->b * K->n0[1], tz = c2 * K->b * K->n0[2]; \
+        for (r = 0; r < 3; r++) { \
+            px[r] = s * X[r] + tx * Fn[r] + sc * C[0][r]; \
+            py[r] = s * Y[r] + ty * Fn[r] + sc * C[1][r]; \
+            pz[r] = s * Z[r] + tz * Fn[r] + sc * C[2][r]; \
+        } \
+    } \
+    for (r = 0; r < 3; r++) { \
+        if (set & 1) QX[r] = px[r]; else QX[r] += px[r]; \
+        if (set & 2) QY[r] = py[r]; else QY[r] += py[r]; \
+        if (set & 4) QZ[r] = pz[r]; else QZ[r] += pz[r]; \
+    } \
 }
-/* phase 3: P e_d = c2 (F G) e_d + sc cof F e_d added to the edge sums QX, QY, QZ */
-LCE__FEM_INLINE void lce__fem_nh_tet3(const lce__fem_law *K, const double *X, const double *Y,
-                                      const double *Z, const double C[3][3], const double Fn[3],
-                                      double c2, double sc, double *QX, double *QY, double *QZ)
-{
-    if (K->diag) {
-        const double sx = c2 * K->g[0], sy = c2 * K->g[1], sz = c2 * K->g[2];
-        QX[0] += sx * X[0] + sc * C[0][0]; QX[1] += sx * X[1] + sc * C[0][1]; QX[2] += sx * X[2] + sc * C[0][2];
-        QY[0] += sy * Y[0] + sc * C[1][0]; QY[1] += sy * Y[1] + sc * C[1][1]; QY[2] += sy * Y[2] + sc * C[1][2];
-        QZ[0] += sz * Z[0] + sc * C[2][0]; QZ[1] += sz * Z[1] + sc * C[2][1]; QZ[2] += sz * Z[2] + sc * C[2][2];
-    } else {
-        const double s = c2 * K->a, tx = c2 * K->b * K->n0[0], ty = c2 * K->b * K->n0[1], tz = c2 * K->b * K->n0[2];
-        int r;
-        for (r = 0; r < 3; r++) {
-            QX[r] += s * X[r] + tx * Fn[r] + sc * C[0][r];
-            QY[r] += s * Y[r] + ty * Fn[r] + sc * C[1][r];
-            QZ[r] += s * Z[r] + tz * Fn[r] + sc * C[2][r];
-        }
-    }
-}
+LCE__FEM_DEFINE_NH_TET(double, lce__fem_nh_tet1, lce__fem_nh_tet3)
 
 /* NH / NH-spont cuboid: the six tets (phases: cof, J, I1; J^-1/3; stress into edge sums).
    W = mu/2 J^-2/3 I1 (+ B/2 (J-1)^2 per element), P = mu J^-2/3 F G + (B p - mu J^-2/3 I1 /
@@ -4915,7 +4918,7 @@ LCE__FEM_INLINE int lce__fem_cell_nh(const lce__fem_law *K, const double U[8][3]
         }
         *E += V0 * Es;
         if (!Fc) return -1;
-#define LCE__T3(p, x, y, z) lce__fem_nh_tet3(K, e[x], e[y], e[z], (const double (*)[3])C[p], Fn[p], c2[p], sc[p], Q[x], Q[y], Q[z])
+#define LCE__T3(p, x, y, z) lce__fem_nh_tet3(K, e[x], e[y], e[z], (const double (*)[3])C[p], Fn[p], c2[p], sc[p], Q[x], Q[y], Q[z], 0)
         LCE__T3(0, LCE__E01, LCE__E13, LCE__E37); LCE__T3(1, LCE__E01, LCE__E57, LCE__E15);
         LCE__T3(2, LCE__E23, LCE__E02, LCE__E37); LCE__T3(3, LCE__E67, LCE__E02, LCE__E26);
         LCE__T3(4, LCE__E45, LCE__E57, LCE__E04); LCE__T3(5, LCE__E67, LCE__E46, LCE__E04);
@@ -4940,54 +4943,7 @@ LCE__FEM_INLINE lce__v2 lce__v2_make(double a, double b)
     return v;
 }
 
-LCE__FEM_INLINE void lce__fem_nh_tet1_v2(const lce__fem_law *K, const lce__v2 *X, const lce__v2 *Y,
-                                      const lce__v2 *Z, lce__v2 C[3][3], lce__v2 *J, lce__v2 *I1, lce__v2 Fn[3])
-{
-    C[0][0] = Y[1] * Z[2] - Y[2] * Z[1]; C[0][1] = Y[2] * Z[0] - Y[0] * Z[2]; C[0][2] = Y[0] * Z[1] - Y[1] * Z[0];
-    C[1][0] = Z[1] * X[2] - Z[2] * X[1]; C[1][1] = Z[2] * X[0] - Z[0] * X[2]; C[1][2] = Z[0] * X[1] - Z[1] * X[0];
-    C[2][0] = X[1] * Y[2] - X[2] * Y[1]; C[2][1] = X[2] * Y[0] - X[0] * Y[2]; C[2][2] = X[0] * Y[1] - X[1] * Y[0];
-    *J = X[0] * C[0][0] + X[1] * C[0][1] + X[2] * C[0][2];
-    if (K->diag) {
-        *I1 = K->g[0] * (X[0] * X[0] + X[1] * X[1] + X[2] * X[2]) +
-              K->g[1] * (Y[0] * Y[0] + Y[1] * Y[1] + Y[2] * Y[2]) +
-              K->g[2] * (Z[0] * Z[0] + Z[1] * Z[1] + Z[2] * Z[2]);
-    } else {
-        Fn[0] = X[0] * K->n0[0] + Y[0] * K->n0[1] + Z[0] * K->n0[2];
-        Fn[1] = X[1] * K->n0[0] + Y[1] * K->n0[1] + Z[1] * K->n0[2];
-        Fn[2] = X[2] * K->n0[0] + Y[2] * K->n0[1] + Z[2] * K->n0[2];
-        *I1 = K->a * (X[0] * X[0] + X[1] * X[1] + X[2] * X[2] + Y[0] * Y[0] + Y[1] * Y[1] + Y[2] * Y[2] +
-                      Z[0] * Z[0] + Z[1] * Z[1] + Z[2] * Z[2]) +
-              K->b * (Fn[0] * Fn[0] + Fn[1] * Fn[1] + Fn[2] * Fn[2]);
-    }
-}
-/* as lce__fem_nh_tet3; bit d of set: the tet is the first of edge column d (Q = instead of +=) */
-LCE__FEM_INLINE void lce__fem_nh_tet3_v2(const lce__fem_law *K, const lce__v2 *X, const lce__v2 *Y,
-                                         const lce__v2 *Z, const lce__v2 C[3][3], const lce__v2 Fn[3],
-                                         lce__v2 c2, lce__v2 sc, lce__v2 *QX, lce__v2 *QY, lce__v2 *QZ, int set)
-{
-    lce__v2 px[3], py[3], pz[3];
-    int r;
-    if (K->diag) {
-        const lce__v2 sx = c2 * K->g[0], sy = c2 * K->g[1], sz = c2 * K->g[2];
-        for (r = 0; r < 3; r++) {
-            px[r] = sx * X[r] + sc * C[0][r];
-            py[r] = sy * Y[r] + sc * C[1][r];
-            pz[r] = sz * Z[r] + sc * C[2][r];
-        }
-    } else {
-        const lce__v2 s = c2 * K->a, tx = c2 * K->b * K->n0[0], ty = c2 * K->b * K->n0[1], tz = c2 * K->b * K->n0[2];
-        for (r = 0; r < 3; r++) {
-            px[r] = s * X[r] + tx * Fn[r] + sc * C[0][r];
-            py[r] = s * Y[r] + ty * Fn[r] + sc * C[1][r];
-            pz[r] = s * Z[r] + tz * Fn[r] + sc * C[2][r];
-        }
-    }
-    for (r = 0; r < 3; r++) {
-        if (set & 1) QX[r] = px[r]; else QX[r] += px[r];
-        if (set & 2) QY[r] = py[r]; else QY[r] += py[r];
-        if (set & 4) QZ[r] = pz[r]; else QZ[r] += pz[r];
-    }
-}
+LCE__FEM_DEFINE_NH_TET(lce__v2, lce__fem_nh_tet1_v2, lce__fem_nh_tet3_v2)
 
 /* the pair (i, i+1), i + 1 < nx: 1 if done (energies to *E, forces to f), 0 if some tet has
    J <= 0 or a non-finite energy (nothing written: the scalar path then reports it) */
