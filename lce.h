@@ -3928,15 +3928,150 @@ static lce_result lce__tab_point_paper(const lce_table_t *t, const lce_table_t *
                                        unsigned char *ordout, long *nev);
 
 
+/* Stage 1: independent per-point minimisation of the points in todo[0..ntodo) (OpenMP,
+   dynamic schedule; results are written in a critical section, so the outcome does not depend
+   on the thread count). Returns LCE_ERR_INTERRUPTED if the progress callback asked to stop. */
+static lce_result lce__tab_stage1(lce_table_t *t, const lce_table_t *r1, const lce_tab_options_t *o,
+                                  const long *todo, long ntodo, int nthr, lce_tab_stats_t *S)
+{
+    long i, done = 0;
+    int stop = 0;
+    (void)nthr;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nthr)
+#endif
+    for (i = 0; i < ntodo; i++) {
+        long id = todo[i], nev = 0;
+        double W, P[9], l[15];
+        unsigned char o8;
+        int st;
+#ifdef _OPENMP
+#pragma omp atomic read
+#endif
+        st = stop;
+        if (st) continue;
+        if (o->method == LCE_TAB_PAPER) lce__tab_point_paper(t, r1, o, id, &W, P, l, &o8, &nev);
+        else lce__tab_point_fast(t, o, id, &W, P, l, &o8, &nev);
+#ifdef _OPENMP
+#pragma omp critical(lce_tab_build)
+#endif
+        {
+            t->W[id] = W;
+            memcpy(t->P + 9 * id, P, sizeof P);
+            memcpy(t->ms + 15 * id, l, sizeof l);
+            t->ord[id] = o8;
+            t->stage[id] = 1;
+            t->imp[id] = 0;
+            S->cg_evals += nev;
+            S->computed++;
+            done++;
+            if (o->point_done) o->point_done(o->user, t, id, 1);
+            if (o->progress && o->progress(o->user, 1, done, ntodo)) {
+#ifdef _OPENMP
+#pragma omp atomic write
+#endif
+                stop = 1;
+            }
+        }
+    }
+    return stop ? LCE_ERR_INTERRUPTED : LCE_OK;
+}
+
+/* the points sweep k must revisit: all at k = 1, then those improved in sweep k-1 and their
+   axis neighbours; the others are marked done for sweep k */
+static long lce__tab_sweep_todo(lce_table_t *t, int k, long *todo)
+{
+    long i, ntodo = 0;
+    for (i = 0; i < t->npts; i++) {
+        int need = 0, ix[4], a, d;
+        if (t->stage[i] >= 1 + k) continue;
+        if (k == 1) need = 1;
+        else {
+            uint32_t bit = 1u << (k - 2);
+            if (t->imp[i] & bit) need = 1;
+            lce__tab_idx(t, i, ix);
+            for (a = 0; a < 4 && !need; a++)
+                for (d = -1; d <= 1 && !need; d += 2) {
+                    int jx[4];
+                    memcpy(jx, ix, sizeof jx);
+                    jx[a] += d;
+                    if (jx[a] < 0 || jx[a] >= t->n[a]) continue;
+                    if (t->imp[lce__tab_lin(t, jx)] & bit) need = 1;
+                }
+        }
+        if (need) todo[ntodo++] = i;
+        else t->stage[i] = (unsigned char)(1 + k);
+    }
+    return ntodo;
+}
+
+/* Propagation sweeps (Jacobi: every point re-runs CG from its neighbours' microstructures as
+   they were at the start of the sweep, so the result is thread-count independent), until a
+   sweep improves nothing or max_sweeps (at most 31: one improvement bit per sweep). */
+static lce_result lce__tab_sweeps(lce_table_t *t, const lce_tab_options_t *o, long *todo, int nthr,
+                                  lce_tab_stats_t *S)
+{
+    long i, np = t->npts;
+    int k, stop = 0;
+    double *snap = (double *)LCE_MALLOC(sizeof(double) * 15 * (size_t)np);
+    (void)nthr;
+    if (!snap) return LCE_ERR_NOMEM;
+    for (k = 1; k <= o->max_sweeps && k <= 31 && !stop; k++) {
+        long nimp = 0, done = 0, ntodo;
+        if (k > 1) {
+            int any = 0;
+            for (i = 0; i < np && !any; i++) if (t->imp[i] & (1u << (k - 2))) any = 1;
+            if (!any) break;
+        }
+        memcpy(snap, t->ms, sizeof(double) * 15 * (size_t)np);
+        ntodo = lce__tab_sweep_todo(t, k, todo);
+        S->sweeps = k;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 4) num_threads(nthr)
+#endif
+        for (i = 0; i < ntodo; i++) {
+            long id = todo[i], nev = 0;
+            int imp, st;
+#ifdef _OPENMP
+#pragma omp atomic read
+#endif
+            st = stop;
+            if (st) continue;
+            imp = lce__tab_propagate_point(t, snap, id, &nev, o->cg_max_iter);
+#ifdef _OPENMP
+#pragma omp critical(lce_tab_build)
+#endif
+            {
+                if (imp) { t->imp[id] |= 1u << (k - 1); nimp++; }
+                t->stage[id] = (unsigned char)(1 + k);
+                S->cg_evals += nev;
+                S->computed++;
+                done++;
+                if (o->point_done) o->point_done(o->user, t, id, 1 + k);
+                if (o->progress && o->progress(o->user, 1 + k, done, ntodo)) {
+#ifdef _OPENMP
+#pragma omp atomic write
+#endif
+                    stop = 1;
+                }
+            }
+        }
+        S->improved += nimp;
+    }
+    LCE_FREE(snap);
+    if (stop) return LCE_ERR_INTERRUPTED;
+    lce__tab_fix_identity(t);
+    return LCE_OK;
+}
+
 LCEDEF lce_result lce_tab_build(lce_table_t **tp, const lce_tab_options_t *opt, lce_tab_stats_t *stats)
 {
     lce_tab_options_t o = opt ? *opt : lce_tab_options_default();
-    lce_table_t *t;
+    lce_table_t *t, *r1 = NULL;
     lce_tab_stats_t S;
     lce_result r = LCE_OK;
-    lce_table_t *r1 = NULL;
-    long i, np, ntodo = 0, *todo = NULL, done = 0;
-    int stop = 0, k;
+    long i, np, ntodo = 0, *todo = NULL;
+    int nthr = 0;
     double tstart;
     memset(&S, 0, sizeof S);
     if (!tp) return LCE_ERR_ARGS;
@@ -3949,7 +4084,7 @@ LCEDEF lce_result lce_tab_build(lce_table_t **tp, const lce_tab_options_t *opt, 
     np = t->npts;
     S.points = np;
 #ifdef _OPENMP
-    int nthr = o.threads > 0 ? o.threads : omp_get_max_threads(); /* no global side effect */
+    nthr = o.threads > 0 ? o.threads : omp_get_max_threads(); /* no global side effect */
 #endif
     todo = (long *)LCE_MALLOC(sizeof(long) * (size_t)np);
     if (!todo) return LCE_ERR_NOMEM;
@@ -3966,122 +4101,16 @@ LCEDEF lce_result lce_tab_build(lce_table_t **tp, const lce_tab_options_t *opt, 
         S.cg_evals += s1.cg_evals;
         S.computed += s1.computed;
     }
-    /* stage 1: independent per-point minimisation */
     for (i = 0; i < np; i++)
         if (t->stage[i] < 1 && (o.part_n <= 1 || i % o.part_n == o.part_k)) todo[ntodo++] = i;
-#ifdef _OPENMP
-#pragma omp parallel for schedule(dynamic, 1) num_threads(nthr)
-#endif
-    for (i = 0; i < ntodo; i++) {
-        long id = todo[i], nev = 0;
-        double W, P[9], l[15];
-        unsigned char o8;
-        int st;
-#ifdef _OPENMP
-#pragma omp atomic read
-#endif
-        st = stop;
-        if (st) continue;
-        if (o.method == LCE_TAB_PAPER) lce__tab_point_paper(t, r1, &o, id, &W, P, l, &o8, &nev);
-        else lce__tab_point_fast(t, &o, id, &W, P, l, &o8, &nev);
-#ifdef _OPENMP
-#pragma omp critical(lce_tab_build)
-#endif
-        {
-            t->W[id] = W;
-            memcpy(t->P + 9 * id, P, sizeof P);
-            memcpy(t->ms + 15 * id, l, sizeof l);
-            t->ord[id] = o8;
-            t->stage[id] = 1;
-            t->imp[id] = 0;
-            S.cg_evals += nev;
-            S.computed++;
-            done++;
-            if (o.point_done) o.point_done(o.user, t, id, 1);
-            if (o.progress && o.progress(o.user, 1, done, ntodo)) {
-#ifdef _OPENMP
-#pragma omp atomic write
-#endif
-                stop = 1;
-            }
+    r = lce__tab_stage1(t, r1, &o, todo, ntodo, nthr, &S);
+    if (r == LCE_OK && o.part_n <= 1) {
+        for (i = 0; i < np && r == LCE_OK; i++) if (t->stage[i] < 1) r = LCE_ERR_ARGS; /* incomplete merge */
+        if (r == LCE_OK) {
+            lce__tab_fix_identity(t);
+            if (o.max_sweeps > 0) r = lce__tab_sweeps(t, &o, todo, nthr, &S);
         }
     }
-    if (stop) { r = LCE_ERR_INTERRUPTED; goto out; }
-    if (o.part_n > 1) goto out;
-    for (i = 0; i < np; i++) if (t->stage[i] < 1) { r = LCE_ERR_ARGS; goto out; } /* incomplete merge */
-    lce__tab_fix_identity(t);
-    /* propagation sweeps (Jacobi: neighbours read from the snapshot at the sweep's start) */
-    if (o.max_sweeps > 0) {
-        double *snap = (double *)LCE_MALLOC(sizeof(double) * 15 * (size_t)np);
-        if (!snap) { r = LCE_ERR_NOMEM; goto out; }
-        for (k = 1; k <= o.max_sweeps && k <= 31; k++) {
-            long nimp = 0;
-            if (k > 1) {
-                int any = 0;
-                for (i = 0; i < np && !any; i++) if (t->imp[i] & (1u << (k - 2))) any = 1;
-                if (!any) break;
-            }
-            memcpy(snap, t->ms, sizeof(double) * 15 * (size_t)np);
-            ntodo = 0;
-            for (i = 0; i < np; i++) {
-                int need = 0, ix[4], a, d;
-                if (t->stage[i] >= 1 + k) continue;
-                if (k == 1) need = 1;
-                else {
-                    uint32_t bit = 1u << (k - 2);
-                    if (t->imp[i] & bit) need = 1;
-                    lce__tab_idx(t, i, ix);
-                    for (a = 0; a < 4 && !need; a++)
-                        for (d = -1; d <= 1 && !need; d += 2) {
-                            int jx[4];
-                            memcpy(jx, ix, sizeof jx);
-                            jx[a] += d;
-                            if (jx[a] < 0 || jx[a] >= t->n[a]) continue;
-                            if (t->imp[lce__tab_lin(t, jx)] & bit) need = 1;
-                        }
-                }
-                if (need) todo[ntodo++] = i;
-                else t->stage[i] = (unsigned char)(1 + k);
-            }
-            done = 0;
-            S.sweeps = k;
-#ifdef _OPENMP
-#pragma omp parallel for schedule(dynamic, 4) num_threads(nthr)
-#endif
-            for (i = 0; i < ntodo; i++) {
-                long id = todo[i], nev = 0;
-                int imp, st;
-#ifdef _OPENMP
-#pragma omp atomic read
-#endif
-                st = stop;
-                if (st) continue;
-                imp = lce__tab_propagate_point(t, snap, id, &nev, o.cg_max_iter);
-#ifdef _OPENMP
-#pragma omp critical(lce_tab_build)
-#endif
-                {
-                    if (imp) { t->imp[id] |= 1u << (k - 1); nimp++; }
-                    t->stage[id] = (unsigned char)(1 + k);
-                    S.cg_evals += nev;
-                    S.computed++;
-                    done++;
-                    if (o.point_done) o.point_done(o.user, t, id, 1 + k);
-                    if (o.progress && o.progress(o.user, 1 + k, done, ntodo)) {
-#ifdef _OPENMP
-#pragma omp atomic write
-#endif
-                        stop = 1;
-                    }
-                }
-            }
-            S.improved += nimp;
-            if (stop) { LCE_FREE(snap); r = LCE_ERR_INTERRUPTED; goto out; }
-        }
-        LCE_FREE(snap);
-        lce__tab_fix_identity(t);
-    }
-out:
     t->build_seconds += lce_wall_seconds() - tstart;
     for (i = 0; i < np; i++) if (t->stage[i] >= 1 && t->ord[i] <= 2) S.order_count[t->ord[i]]++;
     if (stats) *stats = S;
@@ -5032,6 +5061,101 @@ static int lce__fem_pair_nh(const lce_fem_t *fem, const lce__fem_law *K, const d
 }
 #endif
 
+/* W_NI cuboid: the six tets in three phases (F, M and its invariants; the eigenvalue; energy and
+   stress) so their long dependency chains overlap. Returns -1, or the first failing tet p with
+   its J and the reason (1 inverted, 2 non-finite) in *Jbad, *why; adds V0 W to *E and, if Fc,
+   writes the corner forces. */
+static int lce__fem_cell_ni(const lce__fem_law *K, const double U[8][3], const double w[3],
+                            const double *Fb, const double *JL, double V0, double Fc[8][3],
+                            double *E, double *Jbad, int *why)
+{
+    double e[12][3], Q[12][3];
+    lce__fem_ni_st S[6];
+    int p, d;
+    lce__fem_edges(U, w, Fb, e);
+    for (p = 0; p < 6; p++) {
+        const double *X = e[lce__fem_tcol[p][0]], *Y = e[lce__fem_tcol[p][1]], *Z = e[lce__fem_tcol[p][2]];
+        double *F = S[p].F;
+        int rp;
+        F[0] = X[0]; F[1] = Y[0]; F[2] = Z[0];
+        F[3] = X[1]; F[4] = Y[1]; F[5] = Z[1];
+        F[6] = X[2]; F[7] = Y[2]; F[8] = Z[2];
+        rp = lce__fem_ni_1(K, &S[p]);
+        if (rp) { *Jbad = S[p].J; *why = rp; return p; }
+    }
+    for (p = 0; p < 6; p++) lce__fem_ni_2(&S[p]);
+    if (Fc) memset(Q, 0, sizeof Q);
+    for (p = 0; p < 6; p++) {
+        const int *cc = lce__fem_lc[p];
+        const double Ja = K->nodal ? 0.25 * (JL[0] + JL[cc[1]] + JL[cc[2]] + JL[7]) : 0.0;
+        double W = 0, P[9];
+        if (lce__fem_ni_3(K, &S[p], !K->nodal, Ja, &W, P)) { *Jbad = S[p].J; *why = 2; return p; }
+        *E += V0 * W;
+        if (!Fc) continue;
+        for (d = 0; d < 3; d++) {
+            double *Qd = Q[lce__fem_tcol[p][d]];
+            Qd[0] += P[d]; Qd[1] += P[3 + d]; Qd[2] += P[6 + d];
+        }
+    }
+    if (Fc) lce__fem_edge_scatter(Q, w, V0, Fc);
+    return -1;
+}
+
+/* Any other law (tables, user laws) through lce_law_pk1, tet by tet along its path; with the
+   nodal volumetric term the element's B/2 (J-1)^2 is swapped for the nodal one. Same contract
+   as lce__fem_cell_ni (why = 3: another error of the law, e.g. a table's LCE_ERR_RANGE);
+   corner forces are added to Fc. */
+static int lce__fem_cell_law(const lce__fem_law *K, const double U[8][3], const double w[3],
+                             const double *Fb, const double *JL, double V0, double Fc[8][3],
+                             double *E, double *Jbad, int *why)
+{
+    int p, a, d;
+    for (p = 0; p < 6; p++) {
+        const int *cc = lce__fem_lc[p], *dd = lce__fem_perm[p];
+        double F[9], P[9], W = 0, J = 1, q[3][3];
+        lce_result lr;
+        /* F e_d = Fbar e_d + (u_end - u_begin) sign/h along each step of the path */
+        for (a = 0; a < 3; a++) {
+            const int dc = dd[a], c0 = cc[a], c1 = cc[a + 1];
+            const double wd = w[dc];
+            F[dc] = Fb[dc] + (U[c1][0] - U[c0][0]) * wd;
+            F[3 + dc] = Fb[3 + dc] + (U[c1][1] - U[c0][1]) * wd;
+            F[6 + dc] = Fb[6 + dc] + (U[c1][2] - U[c0][2]) * wd;
+        }
+        lr = lce_law_pk1(K->m, F, &W, Fc ? P : NULL, NULL);
+        if (lr != LCE_OK || !(W - W == 0)) {
+            *Jbad = lce_m3_det(F);
+            *why = lr == LCE_ERR_INVERTED ? 1 : (lr == LCE_ERR_NAN || lr == LCE_OK) ? 2 : 3;
+            return p;
+        }
+        if (K->nodal) {
+            /* swap the element's B/2 (J-1)^2 for the nodal one: W - B/2 (J-1)^2, P + B (Ja - J) cof F */
+            double Cf[9], Ja = 0.25 * (JL[cc[0]] + JL[cc[1]] + JL[cc[2]] + JL[cc[3]]);
+            J = lce_m3_det(F);
+            W -= 0.5 * K->B * (J - 1) * (J - 1);
+            if (Fc) {
+                int q2;
+                lce_m3_cof(Cf, F);
+                for (q2 = 0; q2 < 9; q2++) P[q2] += K->B * (Ja - J) * Cf[q2];
+            }
+        }
+        *E += V0 * W;
+        if (!Fc) continue;
+        /* q_a = V0 P e_{d_a} sign/h; f = q1, q2-q1, q3-q2, -q3 along the path */
+        for (a = 0; a < 3; a++) {
+            const double wd = V0 * w[dd[a]];
+            q[a][0] = P[dd[a]] * wd; q[a][1] = P[3 + dd[a]] * wd; q[a][2] = P[6 + dd[a]] * wd;
+        }
+        for (d = 0; d < 3; d++) {
+            Fc[cc[0]][d] += q[0][d];
+            Fc[cc[1]][d] += q[1][d] - q[0][d];
+            Fc[cc[2]][d] += q[2][d] - q[1][d];
+            Fc[cc[3]][d] -= q[2][d];
+        }
+    }
+    return -1;
+}
+
 /* one row of cuboids (j, k): energies and (if f) forces */
 static void lce__fem_row(const lce_fem_t *fem, const lce__fem_law *K, const double *u, double *f,
                          int r)
@@ -5044,7 +5168,7 @@ static void lce__fem_row(const lce_fem_t *fem, const lce__fem_law *K, const doub
     long off[4];
     double E = 0, badJ = 0;
     long bad = -1;
-    int badr = 0, i, p, c, a, d;
+    int badr = 0, i, c;
     off[0] = (long)nx * (j + (long)ny * k);
     off[1] = (long)nx * (jp + (long)ny * k);
     off[2] = (long)nx * (j + (long)ny * (k + 1));
@@ -5085,94 +5209,14 @@ static void lce__fem_row(const lce_fem_t *fem, const lce__fem_law *K, const doub
             if (!(E - E == 0) && bad < 0) { /* non-finite energy: name the first such tet */
                 bad = 6 * (i + (long)nx * (j + (long)ny * k)); badJ = 1; badr = 2;
             }
-        } else if (K->ni) {
-            double e[12][3], Q[12][3];
-            lce__fem_ni_st S[6];
-            int pb = -1, rc = 0;
-            lce__fem_edges((const double (*)[3])U, w, Fb, e);
-            for (p = 0; p < 6; p++) {
-                const double *X = e[lce__fem_tcol[p][0]], *Y = e[lce__fem_tcol[p][1]], *Z = e[lce__fem_tcol[p][2]];
-                double *F = S[p].F;
-                int rp;
-                F[0] = X[0]; F[1] = Y[0]; F[2] = Z[0];
-                F[3] = X[1]; F[4] = Y[1]; F[5] = Z[1];
-                F[6] = X[2]; F[7] = Y[2]; F[8] = Z[2];
-                rp = lce__fem_ni_1(K, &S[p]);
-                if (rp && pb < 0) { pb = p; rc = rp; }
-            }
+        } else {
+            double Jb = 0;
+            int why = 0;
+            const int pb = K->ni ? lce__fem_cell_ni(K, (const double (*)[3])U, w, Fb, JL, V0, f ? Fc : NULL, &E, &Jb, &why)
+                                 : lce__fem_cell_law(K, (const double (*)[3])U, w, Fb, JL, V0, f ? Fc : NULL, &E, &Jb, &why);
             if (pb >= 0) {
-                if (bad < 0) { bad = 6 * (i + (long)nx * (j + (long)ny * k)) + pb; badJ = S[pb].J; badr = rc; }
+                if (bad < 0) { bad = 6 * (i + (long)nx * (j + (long)ny * k)) + pb; badJ = Jb; badr = why; }
                 continue;
-            }
-            for (p = 0; p < 6; p++) lce__fem_ni_2(&S[p]);
-            if (f) memset(Q, 0, sizeof Q);
-            for (p = 0; p < 6; p++) {
-                const int *cc = lce__fem_lc[p];
-                const double Ja = K->nodal ? 0.25 * (JL[0] + JL[cc[1]] + JL[cc[2]] + JL[7]) : 0.0;
-                double W = 0, P[9];
-                if (lce__fem_ni_3(K, &S[p], !K->nodal, Ja, &W, P)) {
-                    if (bad < 0) { bad = 6 * (i + (long)nx * (j + (long)ny * k)) + p; badJ = S[p].J; badr = 2; }
-                    continue;
-                }
-                E += V0 * W;
-                if (!f) continue;
-                for (d = 0; d < 3; d++) {
-                    double *Qd = Q[lce__fem_tcol[p][d]];
-                    Qd[0] += P[d]; Qd[1] += P[3 + d]; Qd[2] += P[6 + d];
-                }
-            }
-            if (f) lce__fem_edge_scatter(Q, w, V0, Fc);
-        } else
-        for (p = 0; p < 6; p++) {
-            const int *cc = lce__fem_lc[p], *dd = lce__fem_perm[p];
-            double F[9], P[9], W = 0, J = 1, q[3][3];
-            int rc = 0;
-            /* F e_d = Fbar e_d + (u_end - u_begin) sign/h along each step of the path */
-            for (a = 0; a < 3; a++) {
-                const int dc = dd[a], c0 = cc[a], c1 = cc[a + 1];
-                const double wd = w[dc];
-                F[dc] = Fb[dc] + (U[c1][0] - U[c0][0]) * wd;
-                F[3 + dc] = Fb[3 + dc] + (U[c1][1] - U[c0][1]) * wd;
-                F[6 + dc] = Fb[6 + dc] + (U[c1][2] - U[c0][2]) * wd;
-            }
-            {
-                lce_result lr = lce_law_pk1(K->m, F, &W, f ? P : NULL, NULL);
-                if (lr != LCE_OK) {
-                    J = lce_m3_det(F);
-                    rc = lr == LCE_ERR_INVERTED ? 1 : lr == LCE_ERR_NAN ? 2 : 3;
-                } else if (!(W - W == 0)) { rc = 2; J = lce_m3_det(F); }
-                else if (K->nodal) {
-                    /* swap the element's B/2 (J-1)^2 for the nodal one: W - B/2 (J-1)^2,
-                       P + B (Ja - J) cof F */
-                    double Cf[9], Ja = 0.25 * (JL[cc[0]] + JL[cc[1]] + JL[cc[2]] + JL[cc[3]]);
-                    J = lce_m3_det(F);
-                    W -= 0.5 * K->B * (J - 1) * (J - 1);
-                    if (f) {
-                        int q2;
-                        lce_m3_cof(Cf, F);
-                        for (q2 = 0; q2 < 9; q2++) P[q2] += K->B * (Ja - J) * Cf[q2];
-                    }
-                }
-            }
-            if (rc) {
-                if (bad < 0) {
-                    bad = 6 * (i + (long)nx * (j + (long)ny * k)) + p;
-                    badJ = J; badr = rc;
-                }
-                continue;
-            }
-            E += V0 * W;
-            if (!f) continue;
-            /* q_a = V0 P e_{d_a} sign/h; f = q1, q2-q1, q3-q2, -q3 along the path */
-            for (a = 0; a < 3; a++) {
-                const double wd = V0 * w[dd[a]];
-                q[a][0] = P[dd[a]] * wd; q[a][1] = P[3 + dd[a]] * wd; q[a][2] = P[6 + dd[a]] * wd;
-            }
-            for (d = 0; d < 3; d++) {
-                Fc[cc[0]][d] += q[0][d];
-                Fc[cc[1]][d] += q[1][d] - q[0][d];
-                Fc[cc[2]][d] += q[2][d] - q[1][d];
-                Fc[cc[3]][d] -= q[2][d];
             }
         }
         if (f)
@@ -6288,24 +6332,26 @@ static double lce__stab_nullvec(const double *T, const double *R, const double *
 #define LCE__STAB_TZERO 1e-10  /* eigenvalues of T = A_i3k3 below this are exact zeros */
 #define LCE__STAB_KZERO 1e-14  /* common null space of T, R+R^T, Q: eigenvalues of T^2+S^2+Q^2 */
 
-static lce_result lce__stab_subspace(const double A[81], double theta, lce__stab_sub *sub)
-{
-    double T[9], R[9], Q[9], S[9], s = 0, best = -1, tw[3], TV[9], K[9], kw[3], KV[9], qw[3], QV[9];
-    int nzero = 0;
+/* Working set of one subspace computation: the scaled coefficients, their spectra, the common
+   null space (cn) and the reduced coefficients on its complement P (3 x d). */
+typedef struct lce__stab_work {
+    double T[9], R[9], Q[9], S[9], tw[3], TV[9], qw[3], QV[9], K[9], kw[3], KV[9];
     double Pm[9], Tr[9], Rr[9], Qr[9];
-    lce__cx Bm[36], Cm[36], Kx[36], Kbest[36], M[36], Zs[36], s0best = lce__c(0, 0);
-    int piv[6], pivbest[6], i, j, c, sel[6], nsel = 0, cand, d = 0, n2, ncn = 0;
-    int cn[3] = {0, 0, 0};
-    lce_result r;
-    static const double shifts[4][2] = {{0.62, 0.79}, {1.37, 1.71}, {0.23, 0.41}, {2.9, 3.7}};
-    memset(sub, 0, sizeof *sub);
-    for (i = 0; i < 81; i++) {
-        if (!lce__finite(A[i])) return LCE_ERR_NAN;
-        s = fmax(s, fabs(A[i]));
-    }
-    if (s == 0.0) return LCE_ERR_ARGS;
-    sub->s = s;
-    lce__stab_coeffs(A, theta, s, T, R, Q);
+    int cn[3], d, nzero;
+} lce__stab_work;
+
+#define LCE__STAB_UNPACK(W) \
+    double *T = (W)->T, *R = (W)->R, *Q = (W)->Q, *S = (W)->S, *tw = (W)->tw, *TV = (W)->TV; \
+    double *qw = (W)->qw, *QV = (W)->QV, *KV = (W)->KV, *Pm = (W)->Pm, *Tr = (W)->Tr, *Rr = (W)->Rr, *Qr = (W)->Qr; \
+    int *cn = (W)->cn
+
+/* Steps (1)-(2): vanishing moduli made exact zeros, the common null space split off, the
+   reduced coefficients Tr, Rr, Qr. */
+static lce_result lce__stab_reduce(lce__stab_work *Wk, lce__stab_sub *sub)
+{
+    LCE__STAB_UNPACK(Wk);
+    double *K = Wk->K, *kw = Wk->kw;
+    int i, j, c, d = 0, ncn = 0;
     /* (1) Vanishing moduli: eigenvalues of T below TZERO (either sign: rounding or the FD noise of a
        zero modulus) become exact zeros, giving infinite roots rather than a spurious loss of
        ellipticity. */
@@ -6360,7 +6406,17 @@ static lce_result lce__stab_subspace(const double A[81], double theta, lce__stab
                 }
             Tr[d * i + j] = t; Rr[d * i + j] = rr; Qr[d * i + j] = q;
         }
-    memcpy(sub->Tr, Tr, sizeof Tr); memcpy(sub->Rr, Rr, sizeof Rr); memcpy(sub->Qr, Qr, sizeof Qr);
+    memcpy(sub->Tr, Tr, sizeof sub->Tr); memcpy(sub->Rr, Rr, sizeof sub->Rr); memcpy(sub->Qr, Qr, sizeof sub->Qr);
+    Wk->d = d;
+    (void)ncn; (void)qw; (void)QV; (void)cn;
+    return LCE_OK;
+}
+
+/* Step (3): the limit directions of the energy form (common-null and boundary-layer ones). */
+static void lce__stab_limit_dirs(lce__stab_work *Wk, lce__stab_sub *sub)
+{
+    LCE__STAB_UNPACK(Wk);
+    int i, j, c;
     /* (3) Extra directions of the energy form. Common-null n: zero self-energy, traction i R^T n.
        Null directions n of T (not common-null) with n.S n = 0: limits of boundary layers
        q ~ |T_nn|^-1/2 -> infinity as the modulus -> 0+: surface displacement n, energy -> 0,
@@ -6396,7 +6452,20 @@ static lce_result lce__stab_subspace(const double A[81], double theta, lce__stab
             sub->nbl++;
         }
     }
-    if (d == 0) return LCE_OK;
+    (void)T; (void)Q; (void)qw; (void)QV; (void)Pm; (void)Tr; (void)Rr; (void)Qr;
+}
+
+/* Step (4): the 2d x 2d pencil, shifted and inverted, in complex Schur form with the decaying
+   roots first; then the decaying modes back in 3D. */
+static lce_result lce__stab_modes(lce__stab_work *Wk, lce__stab_sub *sub)
+{
+    LCE__STAB_UNPACK(Wk);
+    static const double shifts[4][2] = {{0.62, 0.79}, {1.37, 1.71}, {0.23, 0.41}, {2.9, 3.7}};
+    lce__cx Bm[36], Cm[36], Kx[36], Kbest[36], M[36], Zs[36], s0best = lce__c(0, 0);
+    double best = -1;
+    int piv[6], pivbest[6], i, j, c, sel[6], nsel = 0, cand, n2, nzero = 0;
+    const int d = Wk->d;
+    lce_result r;
     /* (4) the 2d x 2d pencil C xi = q B xi on the reduced space */
     n2 = 2 * d;
     for (i = 0; i < n2 * n2; i++) { Bm[i] = lce__c(0, 0); Cm[i] = lce__c(0, 0); }
@@ -6474,6 +6543,17 @@ static lce_result lce__stab_subspace(const double A[81], double theta, lce__stab
             for (i = 0; i < 3; i++) sub->Y[3 * c + i] = lce__cadd(sub->Y[3 * c + i], lce__cscl(nRt, KV[3 * i + j]));
         }
     }
+    Wk->nzero = nzero;
+    (void)T; (void)S; (void)tw; (void)TV; (void)qw; (void)QV; (void)Q;
+    return LCE_OK;
+}
+
+/* Step (5): roots q = 0 as limits of slowly decaying modes. */
+static void lce__stab_zero_roots(lce__stab_work *Wk, lce__stab_sub *sub)
+{
+    LCE__STAB_UNPACK(Wk);
+    const int nzero = Wk->nzero;
+    int i, j, c;
     /* (5) Roots q = 0 (Q singular, e.g. A_3232 = 0 at theta = pi/2): no decay, so not a mode, but
        the limit of modes q -> 0+ of the nearby materials: surface displacement n in ker Q (n.S n = 0),
        energy of the self part -> 0 per unit area, limiting traction i R^T n. Kept like (3). */
@@ -6494,7 +6574,31 @@ static lce_result lce__stab_subspace(const double A[81], double theta, lce__stab
             for (i = 0; i < 3; i++) { sub->XB[3 * sub->nbl + i] = lce__c(nv[i], 0); sub->YB[3 * sub->nbl + i] = lce__c(0, t3[i]); }
             sub->nbl++;
         }
-    (void)ncn;
+    (void)TV; (void)KV; (void)Pm; (void)Tr; (void)Rr; (void)Qr; (void)cn; (void)tw; (void)Q;
+}
+
+/* Orthonormal basis [X; Y] of the decaying invariant subspace of the pencil at angle theta, plus
+   the limit directions (XB, YB); see the section's method notes, steps (1)-(5). */
+static lce_result lce__stab_subspace(const double A[81], double theta, lce__stab_sub *sub)
+{
+    lce__stab_work Wk;
+    double s = 0;
+    int i;
+    lce_result r;
+    memset(sub, 0, sizeof *sub);
+    memset(&Wk, 0, sizeof Wk);
+    for (i = 0; i < 81; i++) {
+        if (!lce__finite(A[i])) return LCE_ERR_NAN;
+        s = fmax(s, fabs(A[i]));
+    }
+    if (s == 0.0) return LCE_ERR_ARGS;
+    sub->s = s;
+    lce__stab_coeffs(A, theta, s, Wk.T, Wk.R, Wk.Q);
+    if ((r = lce__stab_reduce(&Wk, sub)) != LCE_OK) return r;
+    lce__stab_limit_dirs(&Wk, sub);
+    if (Wk.d == 0) return LCE_OK;
+    if ((r = lce__stab_modes(&Wk, sub)) != LCE_OK) return r;
+    lce__stab_zero_roots(&Wk, sub);
     return LCE_OK;
 }
 
