@@ -35,9 +35,8 @@ TESTS    = $(patsubst tests/%.c,build/%,$(wildcard tests/test_*.c))
 BENCHES  = $(patsubst tests/%.c,build/%,$(wildcard tests/bench_*.c))
 VALIDS   = $(patsubst tests/%.c,build/%,$(wildcard tests/validate_*.c))
 
-all: lce.h $(DRIVERS) $(EXAMPLES)
+all: $(DRIVERS) $(EXAMPLES)
 
-# lce.h is assembled from src/ (one author per section); the result is committed.
 
 
 

@@ -2,7 +2,7 @@
    over the four invariants (t, L3, theta, phi), with a progress bar, checkpoint/resume, grid
    slicing for job arrays (--part k/N, --merge) and a header dump (--info).
 
-     lce-relax --lambda-s 2 --alpha 0.05 -o results/r2_ls2_a0.05.lcet
+     lce-relax --lambda-s 2 --alpha 0.05 -o data/r2_ls2_a0.05.lcet
      lce-relax --order 1 --grid 5,11,5,5 -o small_r1.lcet
      lce-relax --part 0/4 -o p0.lcet ; ... ; lce-relax --merge -o full.lcet p0.lcet p1.lcet ...
      lce-relax --info full.lcet

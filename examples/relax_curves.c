@@ -3,7 +3,7 @@
      (a) uniaxial stretch along n0 = x:  L = l n0(x)n0 + l^-1/2 (I - n0(x)n0)
      (b) simple shear perpendicular:     L = I + g (n0 x n0p)(x)n0p,  n0p = y
    W_NI (unrelaxed), the interpolated table and the exact re-minimisation are compared.
-   Usage: relax_curves [TABLE [OUTDIR]]   (default results/r2_ls2_a0.05.lcet, results/)
+   Usage: relax_curves [TABLE [OUTDIR]]   (default data/r2_ls2_a0.05.lcet, out/)
    Writes OUTDIR/relax_uniaxial.csv, relax_shear.csv and four SVG plots. */
 #define LCE_IMPLEMENTATION
 #include "lce.h"
@@ -106,7 +106,7 @@ static int run(const lce_table_t *t, int kind, const char *dir)
 
 int main(int argc, char **argv)
 {
-    const char *tp = argc > 1 ? argv[1] : "results/r2_ls2_a0.05.lcet", *dir = argc > 2 ? argv[2] : "results";
+    const char *tp = argc > 1 ? argv[1] : "data/r2_ls2_a0.05.lcet", *dir = argc > 2 ? argv[2] : "out";
     lce_table_t *t;
     char err[512];
     int rc;

@@ -43,7 +43,7 @@ typedef struct cfg { const char *name; int n[4]; int method, starts, starts1, sw
 
 int main(int argc, char **argv)
 {
-    const char *refpath = "results/r2_ls2_a0.05.lcet";
+    const char *refpath = "data/r2_ls2_a0.05.lcet";
     lce_table_t *ref = NULL;
     char err[512];
     int full = 0, a, k, c;

@@ -1,7 +1,7 @@
 /* Timings of section 9 and what accuracy costs: one evaluation, one full theta sweep, a threshold
    search, and how the threshold moves with the finite-difference step (and, with a relaxation
    table, with the table: exact seeded re-minimisation vs interpolation, fine vs a tiny table).
-   Table: $LCE_STAB_TABLE or results/r2_ls2_a0.05.lcet (skipped if absent). No timing asserts. */
+   Table: $LCE_STAB_TABLE or data/r2_ls2_a0.05.lcet (skipped if absent). No timing asserts. */
 #define LCE_IMPLEMENTATION
 #include "../lce.h"
 #include <stdio.h>
@@ -115,7 +115,7 @@ int main(void)
         }
     }
 
-    if (!tp) tp = "results/r2_ls2_a0.05.lcet";
+    if (!tp) tp = "data/r2_ls2_a0.05.lcet";
     if (lce_tab_load(&tab, tp, err, sizeof err) != LCE_OK) {
         printf("== relaxed law: table %s not loaded (%s): skipped\n", tp, err);
     } else {

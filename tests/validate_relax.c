@@ -1,6 +1,6 @@
 /* Validation of the relaxation tables against the paper and closed forms (make validate).
    Usage: build/validate_relax [R2TABLE [R1TABLE [A0TABLE]]]
-     R2TABLE  default results/r2_ls2_a0.05.lcet (lambda_s 2, alpha 0.05, default grid)
+     R2TABLE  default data/r2_ls2_a0.05.lcet (lambda_s 2, alpha 0.05, default grid)
      R1TABLE  order-1 table on the same grid, default build/r1_ls2_a0.05.lcet (built if missing)
      A0TABLE  alpha = 0 order-2 table, default build/r2_ls2_a0.lcet (built if missing)
    Prints every acceptance number of issue 4 and a PASS/FAIL line per criterion; the last line is
@@ -148,7 +148,7 @@ static double stripe_table(const lce_table_t *t, double lam, int mode, double lz
 
 int main(int argc, char **argv)
 {
-    const char *p2 = argc > 1 ? argv[1] : "results/r2_ls2_a0.05.lcet";
+    const char *p2 = argc > 1 ? argv[1] : "data/r2_ls2_a0.05.lcet";
     const char *p1 = argc > 2 ? argv[2] : "build/r1_ls2_a0.05.lcet";
     const char *p0 = argc > 3 ? argv[3] : "build/r2_ls2_a0.lcet";
     lce_table_t *t2, *t1, *t0;

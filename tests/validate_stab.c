@@ -4,7 +4,7 @@
         equations EL(1)-(3) imply), both normalisations; its numbers -0.00009 at 0.327 pi, -0.239 at
         0.35 pi; sensitivity to the small 0.0100 moduli.
      3. What the transposed reading does to Biot (it breaks it: evidence for the F_ij reading).
-     4. The relaxed LCE through the table ($LCE_STAB_TABLE or results/r2_ls2_a0.05.lcet): our moduli
+     4. The relaxed LCE through the table ($LCE_STAB_TABLE or data/r2_ls2_a0.05.lcet): our moduli
         next to the Supplement's list, the pure-LCE curve, f_c and its angle, f = 0.95, FD step.
      5. The regularisation of the singular pencil (delta -> 0+).
      6. The driver's error handling.
@@ -151,7 +151,7 @@ int main(void)
         const char *tp = getenv("LCE_STAB_TABLE");
         lce_table_t *tab = NULL;
         char err[256];
-        if (!tp) tp = "results/r2_ls2_a0.05.lcet";
+        if (!tp) tp = "data/r2_ls2_a0.05.lcet";
         if (lce_tab_load(&tab, tp, err, sizeof err) != LCE_OK) {
             printf("table %s not loaded (%s): skipped\n", tp, err);
         } else {
