@@ -179,23 +179,12 @@ LCEDEF int    lce_m3_isfinite(const double a[9]);
 /* ======================================================================================
    3. SYMMETRIC EIGEN-SOLVER, SVD, POLAR DECOMPOSITION
    ====================================================================================== */
-/* lce_eig3_sym: eigen-decomposition of a symmetric 3x3 matrix (only the upper triangle is read).
-     w[0] <= w[1] <= w[2] ascending; V column k (V[3*i+k], i = 0..2) is the unit eigenvector of
-     w[k]; V is orthonormal with det V = +1.
-   Method: cyclic Jacobi on the deviator A - tr(A)/3 I scaled to unit size. Shifting first keeps
-     the eigenvalue splitting of nearly isotropic matrices (C = F^T F at strains of 1e-3 or 1e-8)
-     instead of losing it against the trace. Scaling makes any magnitude (1e-150..1e150) safe.
-   Accuracy: residual |A v_k - w_k v_k| <= 8 eps |A|_F, |V^T V - I| <= 8 eps, eigenvalue errors
-     <= 8 eps |A - tr(A)/3 I|_F (absolute, so the splitting of a near-multiple of I is accurate).
-   Cost: ~ 4 sweeps of 3 rotations. Returns LCE_OK, or LCE_ERR_NAN for a
-     non-finite input (outputs then NaN), LCE_ERR_NOCONV if 50 sweeps did not converge (never
-     observed; result is the last iterate). */
+/* lce_eig3_sym: A = V diag(w) V^T for symmetric A (upper triangle read), w ascending, V a rotation
+   (column k the eigenvector of w[k]). Robust (cyclic Jacobi on the scaled deviator): residual and
+   orthonormality <= 8 eps, equal eigenvalues and any scale safe. LCE_ERR_NAN for non-finite A. */
 LCEDEF lce_result lce_eig3_sym(const double A[9], double w[3], double V[9]);
-/* lce_eig3_sym_fast: analytic path (trigonometric roots of the deviator's characteristic cubic,
-     eigenvectors from cross products of rows of A - w I), accurate to ~1e-15 |A| in eigenvalues.
-     Its eigenvectors lose accuracy as eps |A| / gap, so when any gap between eigenvalues is below
-     1e-2 |dev A| it falls back to lce_eig3_sym (returned flag *fallback = 1, may be NULL).
-     Same contract and accuracy as lce_eig3_sym; cheaper on well-separated spectra (make bench). */
+/* lce_eig3_sym_fast: same contract and accuracy, analytic roots; falls back to lce_eig3_sym when
+   an eigenvalue gap is below 1e-2 |dev A| (*fallback = 1; fallback may be NULL). */
 LCEDEF lce_result lce_eig3_sym_fast(const double A[9], double w[3], double V[9], int *fallback);
 /* lce_svd3: F = U diag(s) V^T with s ascending in magnitude, U, V rotations (det +1). For
      det F < 0, s[0] is negative (the reflection is carried by the smallest stretch). The smallest
@@ -304,18 +293,9 @@ typedef struct lce_cg_options {
 } lce_cg_options_t;
 LCEDEF lce_cg_options_t lce_cg_options_default(void);
 
-/* lce_cg_minimize: local minimisation of fn from x (in: start, out: best point found).
-   Method: Polak-Ribiere+ conjugate gradients (beta = max(0, g1.(g1-g0)/g0.g0)) with a
-     strong-Wolfe line search (bracketing, then zoom by safeguarded cubic interpolation,
-     Nocedal & Wright Alg. 3.5/3.6). Bounds are handled by an active set with projection: a
-     variable at a bound whose gradient pushes outward is frozen (direction component 0), the
-     step is capped at the first bound hit (the hitting variable is set exactly to its bound) and
-     CG restarts after any change of the active set. With quadratic f and no active bounds,
-     exact line searches make this linear CG: an SPD quadratic is solved in n steps.
-   Reads: fn, ctx, x[n], opt (NULL = defaults). The start is projected into the box first.
-   Returns LCE_OK when converged, LCE_ERR_NOCONV when max_iter/max_eval were reached (x is then
-     the best iterate), LCE_ERR_NAN if f(start) is not finite, LCE_ERR_ARGS, LCE_ERR_NOMEM.
-   Cost: ~2-3 evaluations per iteration; memory 5 n doubles (allocated with LCE_MALLOC). */
+/* lce_cg_minimize: local minimum of fn from x (in: start, out: best point), Polak-Ribiere+ CG with
+   a strong-Wolfe line search, box bounds by projection. LCE_OK (converged), LCE_ERR_NOCONV (limits
+   reached: x is the best iterate), LCE_ERR_NAN (f(start) not finite), LCE_ERR_ARGS, LCE_ERR_NOMEM. */
 LCEDEF lce_result lce_cg_minimize(lce_objective_fn fn, void *ctx, int n, double *x,
                                   const lce_cg_options_t *opt, lce_opt_stats_t *stats);
 
@@ -334,28 +314,17 @@ typedef struct lce_sa_options {
 } lce_sa_options_t;
 LCEDEF lce_sa_options_t lce_sa_options_default(void);
 
-/* lce_sa_minimize: seeded simulated annealing over the box [lower, upper].
-   Method: single-coordinate Metropolis moves uniform in +-step_i, step sizes adapted per
-     coordinate towards 20-50% acceptance, geometric cooling from t0 to t0 * t_final_ratio in
-     max_eval evaluations. Returns the best point ever visited (not the last one).
-   Reads x[n] as the start when start_given != 0 (projected into the box), else starts at a
-     random point. Writes the best point to x. Deterministic for a given seed and inputs
-     (no global state; thread-safe if fn is).
-   Returns LCE_OK, LCE_ERR_ARGS (no box, n < 1), LCE_ERR_NOMEM. */
+/* lce_sa_minimize: seeded simulated annealing over the box [lower, upper] from x (start_given) or
+   a random point; x gets the best point visited. Deterministic, thread-safe if fn is.
+   LCE_OK, LCE_ERR_ARGS (no box, n < 1), LCE_ERR_NOMEM. */
 LCEDEF lce_result lce_sa_minimize(lce_objective_fn fn, void *ctx, int n, double *x, int start_given,
                                   const lce_sa_options_t *opt, lce_opt_stats_t *stats);
 
 
 /* ---- Newton polish -------------------------------------------------------------------------- */
-/* lce_newton_polish: refine a local minimiser (e.g. from lce_cg_minimize) by Newton steps with
-   the Hessian from central differences of the analytic gradient (step h, 0 = 1e-6), eigen-
-   decomposed (cyclic Jacobi); directions with curvature below curv_tol (0 = 1e-9 |H|) are left
-   alone (flat or negative: not a minimum there), the others take the exact Newton step, with
-   backtracking on |projected gradient|. Variables at an active bound (lower/upper, may be NULL)
-   are frozen. Converges quadratically where the minimum is non-degenerate, making the stationarity
-   (and anything computed from it, e.g. a laminate's stress) accurate to ~1e-14.
-   max_iter: Newton steps (0 = 8). n <= 64. Cost per step 2 n + 1 gradient evaluations.
-   Returns LCE_OK (|pg|_inf <= gtol, 0 = 1e-13) or LCE_ERR_NOCONV (x is the best iterate). */
+/* lce_newton_polish: refine a local minimiser by Newton steps on a finite-difference Hessian of
+   the analytic gradient (flat or negative directions left alone); n <= 64. LCE_OK when
+   |projected gradient|_inf <= gtol (0 = 1e-13), else LCE_ERR_NOCONV (x the best iterate). */
 LCEDEF lce_result lce_newton_polish(lce_objective_fn fn, void *ctx, int n, double *x, const double *lower,
                                     const double *upper, double h, double gtol, int max_iter,
                                     lce_opt_stats_t *stats);
@@ -404,7 +373,7 @@ LCEDEF int lce_lam2_order(const double L[9], const double l[15], double tol, dou
 
 
 /* ======================================================================================
-   7. INVARIANTS AND TABLES of the relaxed energies W_R1, W_R2 (SI "Relaxation", "Stress")
+   7. INVARIANTS AND TABLES (SI "Relaxation", "Computation of the stress")
    The relaxed energies W_R1, W_R2 tabulated over the invariants (t, L3, theta, phi) of an
    isochoric F: build, save/load, interpolated and exactly re-minimised evaluation. Method,
    grid, interpolation and out-of-range policy: implementation section 7.
@@ -472,11 +441,9 @@ typedef struct lce_tab_stats {
 
 /* lce_tab_create: an empty table (no point done) for the options' grid and parameters. */
 LCEDEF lce_result lce_tab_create(lce_table_t **out, const lce_tab_options_t *opt);
-/* lce_tab_build: build (*t == NULL: create) or continue (*t from lce_tab_create/load/merge with
-   the same parameters: points already done at a stage are not redone) a table. Deterministic:
-   the result does not depend on the thread count (it can depend on where a build was resumed,
-   as sweeps read the state at their start). Returns LCE_OK, LCE_ERR_INTERRUPTED (table valid,
-   partially done), LCE_ERR_ARGS, LCE_ERR_NOMEM. */
+/* lce_tab_build: build (*t == NULL: create) or continue a table (points done at a stage are not
+   redone). Thread-count independent. LCE_OK, LCE_ERR_INTERRUPTED (table valid, partly done),
+   LCE_ERR_ARGS (parameters differ from *t's), LCE_ERR_NOMEM. */
 LCEDEF lce_result lce_tab_build(lce_table_t **t, const lce_tab_options_t *opt, lce_tab_stats_t *stats);
 /* merge b into a (same grid and parameters; points done in b and not in a are copied) */
 LCEDEF lce_result lce_tab_merge(lce_table_t *a, const lce_table_t *b, char *err, size_t errsize);
@@ -521,25 +488,15 @@ typedef struct lce_tab_micro {
    Thread-safe. Interpolation per lce_tab_set_interp (default cubic). */
 LCEDEF lce_result lce_tab_eval(const lce_table_t *t, const double n0[3], const double F[9], double *W,
                                double P[9], lce_tab_micro_t *micro);
-/* lce_tab_exact: re-minimise the rank-2 (order-1 table: rank-1) laminate energy of W_NI at F
-   itself (frame of F: no invariants involved, so nearby F give nearby microstructures).
-   seed == NULL: CG from the microstructures of the 16 grid points around F's invariants (rotated
-   into F's frame), 4 random starts (seeded by the bits of F: deterministic) and the homogeneous
-   state; the lowest wins, then a Newton polish.
-   seed != NULL (15 values in F's frame, e.g. micro->l of a base state): ONE CG from the seed,
-   so finite differences around a base state stay on one minimisation branch.
-   P is the volume average of the variants' stresses (= dW/dF at the minimiser). st may be NULL.
-   For finite-difference moduli: call once at the base F0 with seed NULL, then at every
-   F0 + h E with seed = micro.l of the base. Thread-safe. Cost: one to ~20 laminate CG runs. */
+/* lce_tab_exact: W, P (volume-average stress = dW/dF at the minimiser) of the laminate re-minimised
+   at F itself; seed == NULL: multi-start from the table's neighbours, seed (15 values in F's frame):
+   one CG from it (finite differences stay on one branch). Thread-safe. micro, st may be NULL. */
 LCEDEF lce_result lce_tab_exact(const lce_table_t *t, const double n0[3], const double F[9],
                                 const double *seed, double *W, double P[9], lce_tab_micro_t *micro,
                                 lce_opt_stats_t *st);
-/* The exact evaluator as a plug-in law with a fixed seed, for finite-difference moduli through
-   the core's wrapper (bulk, mixture):
-       lce_tab_exact_ctx_t X = {table, NULL, seed};           // seed: micro.l at the base state
-       m.law = LCE_LAW_R2; m.relaxed = lce_tab_exact_law; m.relaxed_ctx = &X;
-   then lce_law_pk1(&m, F0 + h E, ...) re-minimises on the seed's branch. n0 == NULL means x;
-   seed == NULL means a seedless lce_tab_exact. The evaluator sees the isochoric F. */
+/* lce_tab_exact_ctx_t + lce_tab_exact_law: the exact evaluator as a plug-in law with a fixed seed
+   (m.relaxed = lce_tab_exact_law, m.relaxed_ctx = &ctx), e.g. for finite-difference moduli through
+   the core's bulk wrapper and mixture on one minimisation branch. n0, seed may be NULL. */
 typedef struct lce_tab_exact_ctx {
     const lce_table_t *table;
     const double *n0;     /* imprinted director (NULL: x) */
@@ -551,18 +508,14 @@ LCEDEF void lce_tab_set_oor_policy(lce_table_t *t, int policy); /* LCE_TAB_OOR_*
 LCEDEF long lce_tab_out_of_range(const lce_table_t *t);        /* counter since load/reset */
 LCEDEF void lce_tab_reset_out_of_range(const lce_table_t *t);
 
-/* lce_tab_material: m->law = R1 or R2 (the table's order), m->lambda_s, m->alpha from the
-   table (m->mu is left: the table's mu is 1 and the evaluator scales by m->mu / table mu),
-   m->relaxed, m->relaxed_ctx. exact = 1: every evaluation is lce_tab_exact (seed NULL).
-   m->n0 is honoured (it is read at this call: set n0 first). The core applies the bulk wrapper
-   and the mixture f around the evaluator (which sees an isochoric F). The context lives in the
-   table (freed with it); do not call concurrently with evaluations. */
+/* lce_tab_material: plug a table into m (law R1/R2, lambda_s, alpha, relaxed, relaxed_ctx; mu and
+   n0 are m's, set n0 first). exact = 1: every evaluation re-minimises. The core applies the bulk
+   wrapper and the mixture f. Not concurrently with evaluations. */
 LCEDEF lce_result lce_tab_material(lce_material_t *m, const lce_table_t *t, int exact);
 
 
 /* ======================================================================================
-   8. FINITE ELEMENTS: a periodic slab of constant-strain tetrahedra (SI "Finite element
-      minimization"), damped Newtonian dynamics and FIRE, scenes, VTK and checkpoints
+   8. FINITE ELEMENTS (SI "Finite element minimization")
    A periodic slab of constant-strain tetrahedra, clamped below, free (or clamped) above:
    mesh, energy and forces, damped dynamics and FIRE, surface analysis, VTK and checkpoints.
    Mesh layout, kernels, volumetric term, time step and solvers: implementation section 8.
@@ -628,11 +581,9 @@ LCEDEF void lce_fem_tet_nodes(const lce_fem_t *fem, long t, int node[4]);
 /* reference position (unwrapped for t's own cuboid when t >= 0; plain grid when t < 0) */
 LCEDEF void lce_fem_node_ref(const lce_fem_t *fem, long node, double X[3]);
 
-/* lce_fem_forces: total energy E = sum V0 W(F) at displacement u (3 nnodes) and, if f is not
-   NULL, the forces f = -dE/du (zero on clamped nodes). f == NULL evaluates energies only.
-   Returns LCE_OK, or LCE_ERR_INVERTED / LCE_ERR_NAN with fem->fail naming the element, or an
-   error from the law (LCE_ERR_RANGE of a table). Cost: O(ntets); NH, NH-spont and W_NI use
-   inlined kernels, other laws go through lce_law_pk1 (per-tet costs: make bench). */
+/* lce_fem_forces: total energy E = sum V0 W(F) at displacement u (3 nnodes) and, if f != NULL, the
+   forces f = -dE/du (zero on clamped nodes). LCE_ERR_INVERTED / LCE_ERR_NAN name the element in
+   fem->fail; a law's error (e.g. a table's LCE_ERR_RANGE) is passed on. */
 LCEDEF lce_result lce_fem_forces(lce_fem_t *fem, const lce_material_t *m, const double *u,
                                  double *f, double *E);
 /* per-tet J, energy density W and director (3 per tet, current frame; zeros if the law has
@@ -675,11 +626,9 @@ typedef struct lce_fem_solve_options {
 LCEDEF lce_fem_solve_options_t lce_fem_solve_options_default(void);
 /* zero the velocities and the step count, reset FIRE (call at the start of each stage) */
 LCEDEF void lce_fem_solver_reset(lce_fem_t *fem);
-/* lce_fem_relax: step (damped dynamics or FIRE) from the current u, v and solver state until
-   converged (LCE_OK), max_steps (LCE_ERR_NOCONV), a stop request (LCE_ERR_INTERRUPTED), or a
-   failed element (LCE_ERR_INVERTED / LCE_ERR_NAN: u is stepped back to the last good state,
-   fem->fail names the element). Deterministic: the same state gives the same result, so an
-   interrupted and resumed run (via lce_fem_save / lce_fem_load) equals an uninterrupted one. */
+/* lce_fem_relax: step from the current state until converged (LCE_OK), max_steps (LCE_ERR_NOCONV),
+   a stop request (LCE_ERR_INTERRUPTED) or a failed element (LCE_ERR_INVERTED / LCE_ERR_NAN: u back at
+   the last good state, fem->fail set). Deterministic, so save/load resume equals an unbroken run. */
 LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
                                 const lce_fem_solve_options_t *opts, lce_fem_stats_t *stats);
 
@@ -802,12 +751,9 @@ typedef struct lce_stab_base_stats {
 /* Any PK1 evaluator (for custom laws, or a relaxed law with a frozen microstructure seed). */
 typedef lce_result (*lce_stab_pk1_fn)(void *ctx, const double F[9], double P[9]);
 
-/* lce_stab_base_state: gamma with P_33(I + gamma z (x) z) = 0 by safeguarded Newton (slope by
-     central differences of P_33, step 1e-6) inside an expanding sign-change bracket, falling back to
-     bisection whenever Newton leaves the bracket. Reads m (any law; with bulk = 0 an incompressible
-     law has no unique gamma: LCE_ERR_ARGS). |gamma| <= 0.5 searched. Converges to |P_33| <= 1e-12
-     (|P| + B) or a bracket of 1e-15; st may be NULL. Returns LCE_OK, LCE_ERR_NOCONV (no sign change
-     in [-0.5, 0.5] or 100 iterations), or the law's error. Cost: ~10-20 PK1 evaluations x 3. */
+/* lce_stab_base_state: gamma with P_33(I + gamma z (x) z) = 0 (free top) by safeguarded Newton in a
+   sign-change bracket, |gamma| <= 0.5, to |P_33| <= 1e-12 (|P| + B). Needs bulk > 0 (else
+   LCE_ERR_ARGS). LCE_ERR_NOCONV if no sign change. st may be NULL. */
 LCEDEF lce_result lce_stab_base_state(const lce_material_t *m, double *gamma, lce_stab_base_stats_t *st);
 LCEDEF lce_result lce_stab_base_state_fn(lce_stab_pk1_fn fn, void *ctx, double bulk_hint, double *gamma,
                                          lce_stab_base_stats_t *st);
@@ -847,13 +793,9 @@ LCEDEF lce_result lce_stab_moduli(double A[81], const lce_material_t *m, const d
 LCEDEF lce_result lce_stab_moduli_fn(double A[81], lce_stab_pk1_fn fn, void *ctx, const double F0[9],
                                      const lce_stab_fd_options_t *o, lce_stab_fd_stats_t *st);
 
-/* Relaxed law through a table (section 7), the paper's route: "we explicitly re-minimize W_R2 at the
-   finite-difference points". lce_stab_relaxed_moduli: the microstructure is found once at the
-   isochoric base state (lce_tab_exact, seed NULL: CG from the table's neighbours), then every
-   evaluation (base-state iterations and the 36 FD points) is ONE CG seeded from it, so all points
-   follow one minimisation branch (an unseeded multi-start could jump between equivalent variants
-   and corrupt the differences). Material: f W_R (table, scaled by mu) + (1-f) W_NH, bulk wrapper B.
-   *gamma, bs, st may be NULL. Cost ~ (3 x base iterations + 36) laminate CG runs. Returns LCE_OK or the first table / law error. */
+/* lce_stab_relaxed_moduli: moduli of f W_R (table, scaled by mu) + (1-f) W_NH with bulk B at the free-
+   top base state, every finite-difference point re-minimised by ONE CG seeded from the base
+   microstructure (the paper's route). gamma, bs, st may be NULL. LCE_OK or the first law error. */
 typedef struct lce_stab_seeded {
     const lce_table_t *tab;
     double seed[15];     /* microstructure (frame of F) every evaluation starts from */
@@ -866,41 +808,23 @@ LCEDEF lce_result lce_stab_relaxed_moduli(double A[81], double *gamma, const lce
                                           double bulk, double f, const lce_stab_fd_options_t *o,
                                           lce_stab_fd_stats_t *st, lce_stab_base_stats_t *bs);
 
-/* The Supplement's listed moduli at its base states (B = 100 mu, lambda_s = 2, alpha = 0.05):
-     LCE_STAB_PAPER_LCE  pure relaxed LCE, 12 non-zero values, gamma = -0.0006792
-     LCE_STAB_PAPER_FC   mixture at f = f_c = 0.963, 15 values, gamma = -0.0006544
-   Notation decoded: W_N^{pattern}, pattern a 3x3 array whose entries (row r, column c) mark
-   Lambda_rc; two 1s mark d2W/dLambda_ij dLambda_kl, a 2 marks d2W/dLambda_ij^2.
-   transpose = 0 reads Lambda_rc as F_rc (our F_ij = delta_ij + du_i/dX_j): then the list implies
-     S_33 = A_1313 - A_1331 ~ 2e-4 ~ 0 (free top) and S_11 = A_2121 - A_1221 = -0.20, consistent with
-     an equilibrium base state; transpose = 1 reads Lambda_rc = delta_rc + du_c/dX_r (the form the
-     Supplement's equations EL(1)-EL(3) are written in, e.g. W^((0,0,2),..) multiplies cos^2 in the
-     z-equation), i.e. A_ijkl = W^{ji,lk}. Returns LCE_ERR_ARGS for an unknown `which`. */
+/* lce_stab_moduli_paper: the Supplement's listed moduli (LCE_STAB_PAPER_LCE: pure relaxed LCE,
+   LCE_STAB_PAPER_FC: the mixture at f_c) and base-state gamma; transpose = 1 is the reading its
+   equations EL(1)-(3) use (A_ijkl = W^{ji,lk}). LCE_ERR_ARGS for an unknown `which`. */
 enum { LCE_STAB_PAPER_LCE = 0, LCE_STAB_PAPER_FC = 1 };
 LCEDEF lce_result lce_stab_moduli_paper(double A[81], int which, int transpose, double *gamma);
 
-/* lce_stab_eval: smallest eigenvalue of the energy form of the decaying solutions at angle theta
-     [rad] of the wavevector from x. Reads A (81 moduli; major symmetry assumed, only A and A^T
-     averaged are used). info may be NULL. Returns LCE_OK; LCE_ERR_NOCONV if the 6x6 Schur QR did
-     not converge (never observed); LCE_ERR_RANGE if no finite decaying root exists (then *min_eig
-     = 0: no surface mode, marginal); LCE_ERR_NAN for non-finite moduli. theta = 0 and pi/2 are
-     exact (sin, cos set to 0/1). Accuracy: backward-stable Schur on the shifted pencil; measured
-     Hermitian defect of the form 1e-16..1e-10 (info.herm_err); the isotropic half-space gives Z = mu
-     to 4e-9 from FD moduli with error 2e-8 (tests). Near |Re q| -> 0 (loss of ellipticity) the
-     decaying subspace itself is ill-conditioned. If the form is not Hermitian to 1e-8 or the
-     shifted pencil is singular (a singular pencil), A + delta max|A| (d_ik d_jl) is used with
-     delta = 1e-10, 1e-9, 1e-8, 1e-7 (first that passes; info.regularized). Cost: one 6x6 Schur form. */
+/* lce_stab_eval: smallest eigenvalue of the energy form of the decaying modes at wave-vector angle
+   theta [rad] from x (negative: unstable). LCE_ERR_RANGE if no decaying root (*min_eig = 0),
+   LCE_ERR_NAN for non-finite moduli, LCE_ERR_NOCONV (Schur QR). info may be NULL. */
 LCEDEF lce_result lce_stab_eval(double *min_eig, const double A[81], double theta, lce_stab_norm norm,
                                 lce_stab_info_t *info);
 /* lce_stab_impedance: the 3x3 Hermitian impedance Z (t0 = Z U0, row-major, real and imaginary parts)
      when three finite decaying roots exist (LCE_ERR_RANGE otherwise). */
 LCEDEF lce_result lce_stab_impedance(double Zre[9], double Zim[9], const double A[81], double theta);
-/* lce_stab_energy_k: a check of the energy identity and of its k-scaling. For the decaying field
-     u = Re(sum_n c_n v_n e^{k q_n z} e^{i k x'}), v_n the unit eigenvectors of M(q_n) (distinct roots
-     assumed: this is a check, not a solver), *E_vol is the energy per unit area by the volume
-     integral of 1/2 A du du (x'-average, composite 5-point Gauss over z in [-40/(k min Re q), 0]), and
-     *E_surf = (k/4) Re(U0^H t0) the surface form. Both are proportional to k. c: m complex amplitudes
-     as (re, im) pairs, m = the number of decaying roots (else LCE_ERR_ARGS). */
+/* lce_stab_energy_k: a check, not a solver: energy per area of a decaying field by the volume
+   integral (*E_vol) and by the surface form (*E_surf); both are proportional to k. c_reim: m complex
+   amplitudes (m = the number of decaying roots, distinct roots assumed). */
 LCEDEF lce_result lce_stab_energy_k(double *E_vol, double *E_surf, const double A[81], double theta, double k,
                                     const double *c_reim, int m);
 
@@ -1454,6 +1378,17 @@ static int lce__jacobi3(double d[9], double V[9])
     return 0;
 }
 
+/* lce_eig3_sym: eigen-decomposition of a symmetric 3x3 matrix (only the upper triangle is read).
+     w[0] <= w[1] <= w[2] ascending; V column k (V[3*i+k], i = 0..2) is the unit eigenvector of
+     w[k]; V is orthonormal with det V = +1.
+   Method: cyclic Jacobi on the deviator A - tr(A)/3 I scaled to unit size. Shifting first keeps
+     the eigenvalue splitting of nearly isotropic matrices (C = F^T F at strains of 1e-3 or 1e-8)
+     instead of losing it against the trace. Scaling makes any magnitude (1e-150..1e150) safe.
+   Accuracy: residual |A v_k - w_k v_k| <= 8 eps |A|_F, |V^T V - I| <= 8 eps, eigenvalue errors
+     <= 8 eps |A - tr(A)/3 I|_F (absolute, so the splitting of a near-multiple of I is accurate).
+   Cost: ~ 4 sweeps of 3 rotations. Returns LCE_OK, or LCE_ERR_NAN for a
+     non-finite input (outputs then NaN), LCE_ERR_NOCONV if 50 sweeps did not converge (never
+     observed; result is the last iterate). */
 LCEDEF lce_result lce_eig3_sym(const double A[9], double w[3], double V[9])
 {
     double d[9], m, s;
@@ -1516,6 +1451,11 @@ static void lce__trig_roots(const double d[9], double e[3])
 
 #define LCE__FAST_GAP 1e-2 /* relative gap below which the analytic vectors are not trusted */
 
+/* lce_eig3_sym_fast: analytic path (trigonometric roots of the deviator's characteristic cubic,
+     eigenvectors from cross products of rows of A - w I), accurate to ~1e-15 |A| in eigenvalues.
+     Its eigenvectors lose accuracy as eps |A| / gap, so when any gap between eigenvalues is below
+     1e-2 |dev A| it falls back to lce_eig3_sym (returned flag *fallback = 1, may be NULL).
+     Same contract and accuracy as lce_eig3_sym; cheaper on well-separated spectra (make bench). */
 LCEDEF lce_result lce_eig3_sym_fast(const double A[9], double w[3], double V[9], int *fallback)
 {
     double d[9], m, s, e[3], r[9], v0[3], v2[3], v1[3], scale;
@@ -2257,6 +2197,18 @@ zoom:
     return 0;
 }
 
+/* lce_cg_minimize: local minimisation of fn from x (in: start, out: best point found).
+   Method: Polak-Ribiere+ conjugate gradients (beta = max(0, g1.(g1-g0)/g0.g0)) with a
+     strong-Wolfe line search (bracketing, then zoom by safeguarded cubic interpolation,
+     Nocedal & Wright Alg. 3.5/3.6). Bounds are handled by an active set with projection: a
+     variable at a bound whose gradient pushes outward is frozen (direction component 0), the
+     step is capped at the first bound hit (the hitting variable is set exactly to its bound) and
+     CG restarts after any change of the active set. With quadratic f and no active bounds,
+     exact line searches make this linear CG: an SPD quadratic is solved in n steps.
+   Reads: fn, ctx, x[n], opt (NULL = defaults). The start is projected into the box first.
+   Returns LCE_OK when converged, LCE_ERR_NOCONV when max_iter/max_eval were reached (x is then
+     the best iterate), LCE_ERR_NAN if f(start) is not finite, LCE_ERR_ARGS, LCE_ERR_NOMEM.
+   Cost: ~2-3 evaluations per iteration; memory 5 n doubles (allocated with LCE_MALLOC). */
 LCEDEF lce_result lce_cg_minimize(lce_objective_fn fn, void *ctx, int n, double *x,
                                   const lce_cg_options_t *opt, lce_opt_stats_t *stats)
 {
@@ -2373,6 +2325,14 @@ LCEDEF lce_result lce_cg_minimize(lce_objective_fn fn, void *ctx, int n, double 
     return converged ? LCE_OK : res;
 }
 
+/* lce_sa_minimize: seeded simulated annealing over the box [lower, upper].
+   Method: single-coordinate Metropolis moves uniform in +-step_i, step sizes adapted per
+     coordinate towards 20-50% acceptance, geometric cooling from t0 to t0 * t_final_ratio in
+     max_eval evaluations. Returns the best point ever visited (not the last one).
+   Reads x[n] as the start when start_given != 0 (projected into the box), else starts at a
+     random point. Writes the best point to x. Deterministic for a given seed and inputs
+     (no global state; thread-safe if fn is).
+   Returns LCE_OK, LCE_ERR_ARGS (no box, n < 1), LCE_ERR_NOMEM. */
 LCEDEF lce_result lce_sa_minimize(lce_objective_fn fn, void *ctx, int n, double *x, int start_given,
                                   const lce_sa_options_t *opt, lce_opt_stats_t *stats)
 {
@@ -2541,6 +2501,15 @@ static double lce__pg_norm(int n, const double *x, const double *g, const double
     return m;
 }
 
+/* lce_newton_polish: refine a local minimiser (e.g. from lce_cg_minimize) by Newton steps with
+   the Hessian from central differences of the analytic gradient (step h, 0 = 1e-6), eigen-
+   decomposed (cyclic Jacobi); directions with curvature below curv_tol (0 = 1e-9 |H|) are left
+   alone (flat or negative: not a minimum there), the others take the exact Newton step, with
+   backtracking on |projected gradient|. Variables at an active bound (lower/upper, may be NULL)
+   are frozen. Converges quadratically where the minimum is non-degenerate, making the stationarity
+   (and anything computed from it, e.g. a laminate's stress) accurate to ~1e-14.
+   max_iter: Newton steps (0 = 8). n <= 64. Cost per step 2 n + 1 gradient evaluations.
+   Returns LCE_OK (|pg|_inf <= gtol, 0 = 1e-13) or LCE_ERR_NOCONV (x is the best iterate). */
 LCEDEF lce_result lce_newton_polish(lce_objective_fn fn, void *ctx, int n, double *x, const double *lo,
                                     const double *hi, double h, double gtol, int max_iter,
                                     lce_opt_stats_t *stats)
@@ -3627,6 +3596,16 @@ LCEDEF lce_result lce_tab_eval(const lce_table_t *t, const double n0[3], const d
     return LCE_OK;
 }
 
+/* lce_tab_exact: re-minimise the rank-2 (order-1 table: rank-1) laminate energy of W_NI at F
+   itself (frame of F: no invariants involved, so nearby F give nearby microstructures).
+   seed == NULL: CG from the microstructures of the 16 grid points around F's invariants (rotated
+   into F's frame), 4 random starts (seeded by the bits of F: deterministic) and the homogeneous
+   state; the lowest wins, then a Newton polish.
+   seed != NULL (15 values in F's frame, e.g. micro->l of a base state): ONE CG from the seed,
+   so finite differences around a base state stay on one minimisation branch.
+   P is the volume average of the variants' stresses (= dW/dF at the minimiser). st may be NULL.
+   For finite-difference moduli: call once at the base F0 with seed NULL, then at every
+   F0 + h E with seed = micro.l of the base. Thread-safe. Cost: one to ~20 laminate CG runs. */
 LCEDEF lce_result lce_tab_exact(const lce_table_t *t, const double n0[3], const double F[9],
                                 const double *seed, double *W, double P[9], lce_tab_micro_t *micro,
                                 lce_opt_stats_t *st)
@@ -3718,6 +3697,12 @@ LCEDEF lce_result lce_tab_exact(const lce_table_t *t, const double n0[3], const 
 }
 
 /* ---- the law interface ------------------------------------------------------------------- */
+/* The exact evaluator as a plug-in law with a fixed seed, for finite-difference moduli through
+   the core's wrapper (bulk, mixture):
+       lce_tab_exact_ctx_t X = {table, NULL, seed};           // seed: micro.l at the base state
+       m.law = LCE_LAW_R2; m.relaxed = lce_tab_exact_law; m.relaxed_ctx = &X;
+   then lce_law_pk1(&m, F0 + h E, ...) re-minimises on the seed's branch. n0 == NULL means x;
+   seed == NULL means a seedless lce_tab_exact. The evaluator sees the isochoric F. */
 LCEDEF lce_result lce_tab_exact_law(const void *ctx, const double F[9], double *W, double P[9], double n[3])
 {
     const lce_tab_exact_ctx_t *x = (const lce_tab_exact_ctx_t *)ctx;
@@ -3757,6 +3742,12 @@ static lce_result lce__tab_law_fn(const void *ctx, const double F[9], double *W,
     return LCE_OK;
 }
 
+/* lce_tab_material: m->law = R1 or R2 (the table's order), m->lambda_s, m->alpha from the
+   table (m->mu is left: the table's mu is 1 and the evaluator scales by m->mu / table mu),
+   m->relaxed, m->relaxed_ctx. exact = 1: every evaluation is lce_tab_exact (seed NULL).
+   m->n0 is honoured (it is read at this call: set n0 first). The core applies the bulk wrapper
+   and the mixture f around the evaluator (which sees an isochoric F). The context lives in the
+   table (freed with it); do not call concurrently with evaluations. */
 LCEDEF lce_result lce_tab_material(lce_material_t *m, const lce_table_t *t_in, int exact)
 {
     lce_table_t *t = (lce_table_t *)t_in; /* views live in the (heap) table object */
@@ -4064,6 +4055,11 @@ static lce_result lce__tab_sweeps(lce_table_t *t, const lce_tab_options_t *o, lo
     return LCE_OK;
 }
 
+/* lce_tab_build: build (*t == NULL: create) or continue (*t from lce_tab_create/load/merge with
+   the same parameters: points already done at a stage are not redone) a table. Deterministic:
+   the result does not depend on the thread count (it can depend on where a build was resumed,
+   as sweeps read the state at their start). Returns LCE_OK, LCE_ERR_INTERRUPTED (table valid,
+   partially done), LCE_ERR_ARGS, LCE_ERR_NOMEM. */
 LCEDEF lce_result lce_tab_build(lce_table_t **tp, const lce_tab_options_t *opt, lce_tab_stats_t *stats)
 {
     lce_tab_options_t o = opt ? *opt : lce_tab_options_default();
@@ -5338,6 +5334,11 @@ static void lce__fem_row_vol(const lce_fem_t *fem, const double *u, double *Vn, 
     }
 }
 
+/* lce_fem_forces: total energy E = sum V0 W(F) at displacement u (3 nnodes) and, if f is not
+   NULL, the forces f = -dE/du (zero on clamped nodes). f == NULL evaluates energies only.
+   Returns LCE_OK, or LCE_ERR_INVERTED / LCE_ERR_NAN with fem->fail naming the element, or an
+   error from the law (LCE_ERR_RANGE of a table). Cost: O(ntets); NH, NH-spont and W_NI use
+   inlined kernels, other laws go through lce_law_pk1 (per-tet costs: make bench). */
 LCEDEF lce_result lce_fem_forces(lce_fem_t *fem, const lce_material_t *m, const double *u,
                                  double *f, double *E)
 {
@@ -5497,6 +5498,11 @@ LCEDEF void lce_fem_solver_reset(lce_fem_t *fem)
     fem->last_dt = 0;
 }
 
+/* lce_fem_relax: step (damped dynamics or FIRE) from the current u, v and solver state until
+   converged (LCE_OK), max_steps (LCE_ERR_NOCONV), a stop request (LCE_ERR_INTERRUPTED), or a
+   failed element (LCE_ERR_INVERTED / LCE_ERR_NAN: u is stepped back to the last good state,
+   fem->fail names the element). Deterministic: the same state gives the same result, so an
+   interrupted and resumed run (via lce_fem_save / lce_fem_load) equals an uninterrupted one. */
 LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
                                 const lce_fem_solve_options_t *opts, lce_fem_stats_t *st)
 {
@@ -6766,6 +6772,17 @@ static lce_result lce__stab_eval1(double *min_eig, const double A[81], double th
    Hermitian to 1e-8. The impedance converges as delta -> 0+ (O(delta) away from degenerate angles,
    O(delta^1/2) near them; tests/validate_stab.c measures it); the paper form does not (its modes
    become parallel) and is flagged degenerate. */
+/* lce_stab_eval: smallest eigenvalue of the energy form of the decaying solutions at angle theta
+     [rad] of the wavevector from x. Reads A (81 moduli; major symmetry assumed, only A and A^T
+     averaged are used). info may be NULL. Returns LCE_OK; LCE_ERR_NOCONV if the 6x6 Schur QR did
+     not converge (never observed); LCE_ERR_RANGE if no finite decaying root exists (then *min_eig
+     = 0: no surface mode, marginal); LCE_ERR_NAN for non-finite moduli. theta = 0 and pi/2 are
+     exact (sin, cos set to 0/1). Accuracy: backward-stable Schur on the shifted pencil; measured
+     Hermitian defect of the form 1e-16..1e-10 (info.herm_err); the isotropic half-space gives Z = mu
+     to 4e-9 from FD moduli with error 2e-8 (tests). Near |Re q| -> 0 (loss of ellipticity) the
+     decaying subspace itself is ill-conditioned. If the form is not Hermitian to 1e-8 or the
+     shifted pencil is singular (a singular pencil), A + delta max|A| (d_ik d_jl) is used with
+     delta = 1e-10, 1e-9, 1e-8, 1e-7 (first that passes; info.regularized). Cost: one 6x6 Schur form. */
 LCEDEF lce_result lce_stab_eval(double *min_eig, const double A[81], double theta, lce_stab_norm norm,
                                 lce_stab_info_t *info)
 {
@@ -6812,6 +6829,12 @@ LCEDEF lce_result lce_stab_impedance(double Zre[9], double Zim[9], const double 
     return LCE_OK;
 }
 
+/* lce_stab_energy_k: a check of the energy identity and of its k-scaling. For the decaying field
+     u = Re(sum_n c_n v_n e^{k q_n z} e^{i k x'}), v_n the unit eigenvectors of M(q_n) (distinct roots
+     assumed: this is a check, not a solver), *E_vol is the energy per unit area by the volume
+     integral of 1/2 A du du (x'-average, composite 5-point Gauss over z in [-40/(k min Re q), 0]), and
+     *E_surf = (k/4) Re(U0^H t0) the surface form. Both are proportional to k. c: m complex amplitudes
+     as (re, im) pairs, m = the number of decaying roots (else LCE_ERR_ARGS). */
 LCEDEF lce_result lce_stab_energy_k(double *E_vol, double *E_surf, const double A[81], double theta, double k,
                                     const double *c_reim, int m)
 {
@@ -6948,6 +6971,12 @@ LCEDEF lce_result lce_stab_base_state_fn(lce_stab_pk1_fn fn, void *ctx, double b
     return LCE_OK;
 }
 
+/* lce_stab_base_state: gamma with P_33(I + gamma z (x) z) = 0 by safeguarded Newton (slope by
+     central differences of P_33, step 1e-6) inside an expanding sign-change bracket, falling back to
+     bisection whenever Newton leaves the bracket. Reads m (any law; with bulk = 0 an incompressible
+     law has no unique gamma: LCE_ERR_ARGS). |gamma| <= 0.5 searched. Converges to |P_33| <= 1e-12
+     (|P| + B) or a bracket of 1e-15; st may be NULL. Returns LCE_OK, LCE_ERR_NOCONV (no sign change
+     in [-0.5, 0.5] or 100 iterations), or the law's error. Cost: ~10-20 PK1 evaluations x 3. */
 LCEDEF lce_result lce_stab_base_state(const lce_material_t *m, double *gamma, lce_stab_base_stats_t *st)
 {
     lce__stab_matctx c;
@@ -7059,6 +7088,13 @@ LCEDEF lce_result lce_stab_seeded_eval(const void *ctx, const double F[9], doubl
     return LCE_OK;
 }
 
+/* Relaxed law through a table (section 7), the paper's route: "we explicitly re-minimize W_R2 at the
+   finite-difference points". lce_stab_relaxed_moduli: the microstructure is found once at the
+   isochoric base state (lce_tab_exact, seed NULL: CG from the table's neighbours), then every
+   evaluation (base-state iterations and the 36 FD points) is ONE CG seeded from it, so all points
+   follow one minimisation branch (an unseeded multi-start could jump between equivalent variants
+   and corrupt the differences). Material: f W_R (table, scaled by mu) + (1-f) W_NH, bulk wrapper B.
+   *gamma, bs, st may be NULL. Cost ~ (3 x base iterations + 36) laminate CG runs. Returns LCE_OK or the first table / law error. */
 LCEDEF lce_result lce_stab_relaxed_moduli(double A[81], double *gamma, const lce_table_t *t, double mu,
                                           double bulk, double f, const lce_stab_fd_options_t *o,
                                           lce_stab_fd_stats_t *st, lce_stab_base_stats_t *bs)
@@ -7105,6 +7141,16 @@ static const lce__stab_lit lce__stab_paper_lce[12] = {
     {2, 2, 0.2121}, {2, 6, 0.2119}, {3, 3, 0.0100}, {4, 4, 99.8512}, {4, 8, 99.8985},
     {6, 6, 0.0100}, {8, 8, 99.9858}};
 
+/* The Supplement's listed moduli at its base states (B = 100 mu, lambda_s = 2, alpha = 0.05):
+     LCE_STAB_PAPER_LCE  pure relaxed LCE, 12 non-zero values, gamma = -0.0006792
+     LCE_STAB_PAPER_FC   mixture at f = f_c = 0.963, 15 values, gamma = -0.0006544
+   Notation decoded: W_N^{pattern}, pattern a 3x3 array whose entries (row r, column c) mark
+   Lambda_rc; two 1s mark d2W/dLambda_ij dLambda_kl, a 2 marks d2W/dLambda_ij^2.
+   transpose = 0 reads Lambda_rc as F_rc (our F_ij = delta_ij + du_i/dX_j): then the list implies
+     S_33 = A_1313 - A_1331 ~ 2e-4 ~ 0 (free top) and S_11 = A_2121 - A_1221 = -0.20, consistent with
+     an equilibrium base state; transpose = 1 reads Lambda_rc = delta_rc + du_c/dX_r (the form the
+     Supplement's equations EL(1)-EL(3) are written in, e.g. W^((0,0,2),..) multiplies cos^2 in the
+     z-equation), i.e. A_ijkl = W^{ji,lk}. Returns LCE_ERR_ARGS for an unknown `which`. */
 LCEDEF lce_result lce_stab_moduli_paper(double A[81], int which, int transpose, double *gamma)
 {
     const lce__stab_lit *L;
