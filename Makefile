@@ -4,6 +4,7 @@
 #   make bench      speed and "what accuracy costs in time" tables
 #   make validate   long validations against the paper (minutes)
 #   make run        the main job: a default FEM scene with its pictures
+#   make tables     the W_R2 tables of the Supplement's Table S1 cells into tables/ (cached; hours)
 #   OPENMP=0|1      force OpenMP off/on (default: on if the compiler can link it)
 #   SAN=1           build with -fsanitize=address,undefined
 #   O0=1            build with -O0 -g
@@ -71,7 +72,22 @@ run: all
 	@if [ -f scenes/default.scene ]; then ./bin/lce-fem scenes/default.scene; \
 	 else for e in $(EXAMPLES); do echo "== $$e"; ./$$e || exit 1; done; fi
 
+# W_R2 tables of Table S1 (lambda_s,alpha), each seeded by its W_R1 table; cached in tables/
+# (not committed: 8.5 MB each); the shipped default (2, 0.05) is copied from data/.
+TABLE_CELLS = 1.44,0.05 1.71,0.05 2,0.05 2.15,0.05 2.15,0.15 2.15,0.3
+tables: bin/lce-relax
+	@mkdir -p tables
+	@for c in $(TABLE_CELLS); do ls=$${c%,*}; a=$${c#*,}; n=tables/r2_ls$${ls}_a$${a}.lcet; \
+	  if [ -f $$n ]; then echo "$$n: cached"; continue; fi; \
+	  if [ "$$c" = "2,0.05" ]; then cp data/r2_ls2_a0.05.lcet $$n; echo "$$n: copied from data/"; continue; fi; \
+	  s=$$(date +%s); \
+	  ./bin/lce-relax -q --order 1 --lambda-s $$ls --alpha $$a -o tables/r1_ls$${ls}_a$${a}.lcet || exit 1; \
+	  ./bin/lce-relax -q --lambda-s $$ls --alpha $$a --seed-table tables/r1_ls$${ls}_a$${a}.lcet -o $$n || exit 1; \
+	  echo "$$n: built in $$(( $$(date +%s) - s )) s" | tee -a tables/build.log; \
+	  ./bin/lce-relax --info $$n >> tables/build.log || exit 1; \
+	done
+
 clean:
 	rm -rf bin build
 
-.PHONY: all test bench validate run clean
+.PHONY: all test bench validate run tables clean

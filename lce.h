@@ -5711,7 +5711,9 @@ LCEDEF lce_result lce_fem_write_vtk(const char *path, lce_fem_t *fem, const lce_
     int32_t *cells = NULL;
     double *J = NULL, *W = NULL, *dir = NULL;
     FILE *fp;
+    char tmp[LCE__PATH_MAX + 8];
     lce_result r = LCE_OK;
+    if (!path || strlen(path) > LCE__PATH_MAX) return LCE_ERR_ARGS;
     pt = (float *)LCE_MALLOC(3 * np * sizeof(float));
     cells = (int32_t *)LCE_MALLOC(5 * fem->ntets * sizeof(int32_t));
     cf = (float *)LCE_MALLOC(3 * (fem->ntets > np ? fem->ntets : np) * sizeof(float));
@@ -5719,9 +5721,9 @@ LCEDEF lce_result lce_fem_write_vtk(const char *path, lce_fem_t *fem, const lce_
     W = (double *)LCE_MALLOC(fem->ntets * sizeof(double));
     if (hasdir) dir = (double *)LCE_MALLOC(3 * fem->ntets * sizeof(double));
     if (!pt || !cells || !cf || !J || !W || (hasdir && !dir)) { r = LCE_ERR_NOMEM; goto done; }
-    lce_fem_element_fields(fem, m, J, W, dir);
-    fp = fopen(path, "wb");
-    if (!fp) { r = LCE_ERR_IO; goto done; }
+    (void)lce_fem_element_fields(fem, m, J, W, dir); /* a failed element keeps its NaN fields: the
+                                                        mesh of a failed state is still written */
+    if (!(fp = lce__file_begin(path, tmp))) { r = LCE_ERR_IO; goto done; }
     for (k = 0; k < fem->nz; k++)
         for (j = 0; j < PY; j++)
             for (i = 0; i < PX; i++) {
@@ -5769,9 +5771,8 @@ LCEDEF lce_result lce_fem_write_vtk(const char *path, lce_fem_t *fem, const lce_
                 for (q = 0; q < 3; q++) cf[3 * p + q] = (float)fem->u[3 * nd + q];
             }
     ok &= lce__fem_wf(fp, cf, 3 * np);
-    fprintf(fp, "\n");
-    if (fclose(fp) != 0) ok = 0;
-    if (!ok) r = LCE_ERR_IO;
+    ok = fprintf(fp, "\n") > 0 && ok;
+    r = lce__file_commit(fp, tmp, path, ok);
     (void)a;
 done:
     LCE_FREE(pt); LCE_FREE(cells); LCE_FREE(cf); LCE_FREE(J); LCE_FREE(W); LCE_FREE(dir);
