@@ -64,8 +64,11 @@ test: all $(TESTS) build/static_check build/cxx_check
 bench: all $(BENCHES)
 	@for b in $(BENCHES); do echo "== $$b"; ./$$b || exit 1; done
 
-validate: all $(VALIDS)
+validate: all $(VALIDS) build/test_output
 	@for v in $(VALIDS); do echo "== $$v"; ./$$v || exit 1; done
+	@./build/test_output > /dev/null && if command -v python3 >/dev/null 2>&1; then \
+	  python3 tests/check_png.py build/test_output_map.png build/test_output_field.png build/test_output_rgb.png; \
+	 else echo "no python3: PNG cross-check skipped"; fi
 
 run: all
 	@mkdir -p out

@@ -80,6 +80,16 @@
    VERSION HISTORY
      0.1.0  first release: core, relaxation tables, finite elements, stability.
 */
+/* Feature macros, before any system header: Under strict -std=c99 glibc and the BSDs hide POSIX (clock_gettime, stat) unless a feature macro is
+   set before the first system header; in GNU/default modes they are visible already, and defining
+   _POSIX_C_SOURCE there would hide extensions the user's own code may rely on (M_PI), so the macro is
+   set only under __STRICT_ANSI__ and only in the translation unit that compiles the implementation.
+   If the user includes a system header before lce.h, the macro comes too late: the code below then
+   detects what is missing (CLOCK_MONOTONIC, S_ISREG) and falls back, it never fails to compile. */
+#if defined(LCE_IMPLEMENTATION) && defined(__STRICT_ANSI__) && !defined(_POSIX_C_SOURCE) && \
+    !defined(_XOPEN_SOURCE) && !defined(_GNU_SOURCE) && (defined(__unix__) || defined(__APPLE__))
+#define _POSIX_C_SOURCE 200112L
+#endif
 #ifndef LCE_H
 #define LCE_H
 
@@ -869,19 +879,26 @@ LCEDEF lce_result lce_stab_find(double *p_c, double *theta_c, lce_stab_moduli_at
 
 
 /* ======================================================================================
-   10. OUTPUT: SVG plots, PNG images (our own small encoders, no dependencies)
-   ====================================================================================== */
+   10. OUTPUT: SVG plots, PNG images and annotated maps (our own small encoders, no dependencies)
+   ======================================================================================
+   Every writer is atomic: it writes a temporary file in the destination's directory and renames
+   it over `path` only when everything was written and closed; on any failure (open, write, ENOSPC,
+   close, rename) the temporary is removed, an existing `path` is left as it was, and the result is
+   LCE_ERR_IO. A path naming an existing non-regular file (a device such as /dev/null, a directory)
+   is refused with LCE_ERR_IO before anything is created. */
 typedef struct lce_svg_series {
-    const double *x, *y;   /* n points */
+    const double *x, *y;   /* n points; non-finite points are skipped (a line breaks there) */
     int n;
     const char *label;     /* legend text, NULL = none */
     const char *color;     /* CSS colour, NULL = automatic palette */
-    int style;             /* 0 line, 1 markers, 2 line and markers */
+    int style;             /* 0 line, 1 markers (a scatter plot), 2 line and markers */
 } lce_svg_series_t;
 
 typedef struct lce_svg_band {  /* a shaded x-interval behind the curves, e.g. a microstructure order */
     double x0, x1;
-    const char *color;         /* CSS colour, drawn with 25% opacity */
+    const char *color;         /* CSS colour, drawn with 25% opacity; NULL = grey */
+    const char *label;         /* legend key; bands with equal label and colour share one key.
+                                  NULL = no key (so give every band a label) */
 } lce_svg_band_t;
 
 typedef struct lce_svg_plot {
@@ -890,20 +907,44 @@ typedef struct lce_svg_plot {
     const lce_svg_series_t *series; int nseries;
     const lce_svg_band_t *bands; int nbands;
     int y_zero_line;                      /* 1: draw the line y = 0 */
+    int legend;                           /* 0 (default): inside the first corner (top right, top left,
+                                             bottom right, bottom left) that covers no point or line of
+                                             any curve, else outside on the right; 1: always outside on
+                                             the right; -1: no legend */
 } lce_svg_plot_t;
 
-/* Axes with "nice" ticks fitted to the data (non-finite points are skipped). */
+/* Line/scatter plot with "nice" ticks fitted to the data, bands behind the curves, a legend that
+   never covers a curve (keys drawn in each series' style, one swatch per band label). */
 LCEDEF lce_result lce_svg_plot_write(const char *path, const lce_svg_plot_t *plot);
-/* 8-bit RGB PNG (stored/uncompressed deflate blocks, CRC-32 and Adler-32 per the PNG spec). */
+/* 8-bit RGB PNG of rgb[3 (y w + x) + c], row y = 0 at the top. Deflate-compressed (LZ77 + Huffman,
+   per-row filter chosen by minimum sum of absolute differences); incompressible data costs at most
+   5 bytes per 32 KB more than raw. LCE_ERR_ARGS on w, h <= 0 or w*h > 2^28; LCE_ERR_NOMEM; LCE_ERR_IO. */
 LCEDEF lce_result lce_png_write_rgb(const char *path, int w, int h, const unsigned char *rgb);
-/* Perceptual colour map (viridis-like polynomial fit), t in [0,1] clamped. */
+/* Perceptual colour map (viridis anchors, linear between), t in [0,1] clamped, NaN -> t = 0. */
 LCEDEF void lce_colormap(double t, unsigned char rgb[3]);
-/* A scalar field v[j*w + i] (row j = 0 at the top) as a PNG, scaled by `scale` pixels per sample,
-   with a colour bar on the right labelled vmin..vmax by tick marks (no fonts in PNG: the values
-   belong in the caller's log). vmin == vmax: use the data range. */
+
+/* An annotated scalar-field map (zero fields take the defaults stated). */
+typedef struct lce_image_map {
+    const double *v; int nx, ny;  /* v[j*nx + i]: i along x, j along y, row j = 0 at the BOTTOM (y up) */
+    double x0, x1, y0, y1;        /* axis ranges spanned by the image's outer edges (sample i covers
+                                     [x0 + i dx, x0 + (i+1) dx]); x0 == x1: 0..nx, y0 == y1: 0..ny */
+    double vmin, vmax;            /* colour range; !(vmax > vmin): the finite data range */
+    const char *title, *xlabel, *ylabel, *vlabel;  /* NULL = none; printable ASCII (others print '?') */
+    double arrow[2];              /* in-plane direction in axis units (e.g. the director n0), drawn in
+                                     a box under the colour bar; (0,0) = none */
+    const char *arrow_label;      /* text under the arrow, NULL = none */
+    int scale;                    /* pixels per sample; 0 = auto (longer side about 600 px) */
+} lce_image_map_t;
+
+/* Writes `map` as a PNG: the field through lce_colormap (non-finite samples light grey), framed, with
+   axis ticks and numbers, axis labels, a title, a numbered colour bar with its label, and the arrow.
+   Text in a built-in 5x7 bitmap font, doubled when the plot is 400 px or more. LCE_ERR_ARGS on a
+   NULL/empty field, scale < 0 or an image over 2^28 pixels; LCE_ERR_NOMEM; LCE_ERR_IO. */
+LCEDEF lce_result lce_png_write_map(const char *path, const lce_image_map_t *map);
+/* Compatibility wrapper: v[j*w + i] with row j = 0 at the TOP, `scale` pixels per sample (< 1: 1),
+   axes in sample indices, numbered colour bar. vmin == vmax: the data range. */
 LCEDEF lce_result lce_png_write_field(const char *path, int w, int h, const double *v, double vmin,
                                       double vmax, int scale);
-
 
 #endif /* LCE_H */
 
@@ -1007,22 +1048,21 @@ LCEDEF void lce_rng_split(lce_rng_t *out, uint64_t seed, uint64_t k)
 }
 
 /* ---- shared private helpers: wall clock, FNV-1a, little-endian files, temporary-then-rename -- */
-/* Monotonic wall clock in seconds: omp_get_wtime with OpenMP, else POSIX clock_gettime when the
-   including file made it visible (define _POSIX_C_SOURCE 200809L before any #include), else C11
-   timespec_get, else time() (1 s resolution). */
+/* Monotonic wall clock in seconds: omp_get_wtime with OpenMP, else POSIX clock_gettime (made
+   visible under strict C99 by the feature macro at the top of this file), else C11 timespec_get
+   (real time), else time() (1 s resolution). */
 LCEDEF double lce_wall_seconds(void)
 {
 #if defined(_OPENMP)
     return omp_get_wtime();
-#elif defined(CLOCK_MONOTONIC)
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-#elif defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L && defined(TIME_UTC)
-    struct timespec ts;
-    timespec_get(&ts, TIME_UTC);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 #else
+#if defined(CLOCK_MONOTONIC)
+    struct timespec ts;
+    if (clock_gettime(CLOCK_MONOTONIC, &ts) == 0) return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+#elif defined(TIME_UTC)
+    struct timespec ts;
+    if (timespec_get(&ts, TIME_UTC) == TIME_UTC) return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+#endif
     return (double)time(NULL);
 #endif
 }
@@ -1076,21 +1116,143 @@ static int lce__le_read(FILE *f, void *p, size_t width, size_t count, uint64_t *
     return 1;
 }
 
-/* Writers never leave a truncated file: they write "path.tmp", then rename it over path on
-   success and remove it on any failure (write error, full disk, fclose error). */
-#define LCE__PATH_MAX 4096
-static FILE *lce__file_begin(const char *path, char tmp[LCE__PATH_MAX + 8])
+#if defined(__unix__) || defined(__APPLE__)
+#include <sys/types.h>
+#include <sys/stat.h>
+#endif
+
+/* ---- shared helpers: hash, clock, little-endian ---- */
+#if defined(__GNUC__) || defined(__clang__)
+#define LCE__MAYBE_UNUSED __attribute__((unused)) /* shared helpers some programs never call */
+#else
+#define LCE__MAYBE_UNUSED
+#endif
+LCE__MAYBE_UNUSED static void lce__put_u32(unsigned char *p, uint32_t v)
 {
-    if (!path || !path[0] || strlen(path) > LCE__PATH_MAX) return NULL;
-    sprintf(tmp, "%s.tmp", path);
-    return fopen(tmp, "wb");
+    p[0] = (unsigned char)v; p[1] = (unsigned char)(v >> 8);
+    p[2] = (unsigned char)(v >> 16); p[3] = (unsigned char)(v >> 24);
 }
-static lce_result lce__file_commit(FILE *f, const char *tmp, const char *path, int ok)
+LCE__MAYBE_UNUSED static uint32_t lce__get_u32(const unsigned char *p)
 {
-    ok = !ferror(f) && ok;
-    ok = (fclose(f) == 0) && ok;
-    if (!ok || rename(tmp, path) != 0) { remove(tmp); return LCE_ERR_IO; }
-    return LCE_OK;
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+LCE__MAYBE_UNUSED static void lce__put_u64(unsigned char *p, uint64_t v)
+{
+    lce__put_u32(p, (uint32_t)v); lce__put_u32(p + 4, (uint32_t)(v >> 32));
+}
+LCE__MAYBE_UNUSED static uint64_t lce__get_u64(const unsigned char *p)
+{
+    return (uint64_t)lce__get_u32(p) | (uint64_t)lce__get_u32(p + 4) << 32;
+}
+LCE__MAYBE_UNUSED static void lce__put_f64(unsigned char *p, double x)
+{
+    uint64_t u;
+    memcpy(&u, &x, 8);
+    lce__put_u64(p, u);
+}
+LCE__MAYBE_UNUSED static double lce__get_f64(const unsigned char *p)
+{
+    uint64_t u = lce__get_u64(p);
+    double x;
+    memcpy(&x, &u, 8);
+    return x;
+}
+static void lce__put_be32(unsigned char *p, uint32_t v) /* PNG is big-endian */
+{
+    p[0] = (unsigned char)(v >> 24); p[1] = (unsigned char)(v >> 16);
+    p[2] = (unsigned char)(v >> 8); p[3] = (unsigned char)v;
+}
+
+/* ---- shared helpers: atomic file writes ---- */
+typedef struct lce__file {
+    FILE *fp;    /* write through this (fwrite, fprintf); errors are collected by ferror at commit */
+    char *tmp;   /* temporary name, then the destination's copy after its terminating 0 */
+    char *path;
+} lce__file_t;
+
+#ifdef LCE_TEST_FAULTS
+static int lce__test_fault_commit = 0; /* tests: 1 makes the next commit fail as a full disk would */
+#define LCE__FAULT_COMMIT() (lce__test_fault_commit ? (lce__test_fault_commit = 0, 1) : 0)
+#else
+#define LCE__FAULT_COMMIT() 0
+#endif
+
+/* Opens a new temporary file next to `path` (mode "wb" or "w"). LCE_ERR_ARGS on an empty path,
+   LCE_ERR_IO (nothing created) if path is an existing non-regular file or the directory refuses. */
+static lce_result lce__file_begin(lce__file_t *f, const char *path, const char *mode)
+{
+    static unsigned long serial = 0;
+    size_t n;
+    int k;
+    char m[4];
+    f->fp = NULL; f->tmp = f->path = NULL;
+    if (!path || !*path || !mode || strlen(mode) > 2) return LCE_ERR_ARGS;
+#if defined(S_ISREG)
+    {
+        struct stat st;
+        if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) return LCE_ERR_IO;
+    }
+#endif
+    strcpy(m, mode);
+#if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
+    strcat(m, "x"); /* C11 exclusive create: a name taken meanwhile is never overwritten */
+#endif
+    n = strlen(path);
+    f->tmp = (char *)LCE_MALLOC(2 * n + 32);
+    if (!f->tmp) return LCE_ERR_NOMEM;
+    f->path = f->tmp + n + 24;
+    memcpy(f->path, path, n + 1);
+    for (k = 0; k < 64; k++) {
+        /* a name unlikely to be shared by another writer: counter, clock and a stack address */
+        uint64_t h = LCE_FNV1A_INIT;
+        double t = lce_wall_seconds();
+        FILE *probe;
+        void *here = &probe;
+        serial++;
+        h = lce_fnv1a(h, &serial, sizeof serial);
+        h = lce_fnv1a(h, &t, sizeof t);
+        h = lce_fnv1a(h, &here, sizeof here);
+        sprintf(f->tmp, "%s.tmp%08lx", path, (unsigned long)(h & 0xfffffffful));
+        probe = fopen(f->tmp, "rb");
+        if (probe) { fclose(probe); continue; } /* taken: draw another name */
+        f->fp = fopen(f->tmp, m);
+        if (f->fp) return LCE_OK;
+        break; /* the directory refuses (missing, read-only, not a directory) */
+    }
+    LCE_FREE(f->tmp);
+    f->tmp = f->path = NULL;
+    return LCE_ERR_IO;
+}
+
+/* Discards the temporary file (closed and removed); f may be already committed or aborted. */
+LCE__MAYBE_UNUSED static void lce__file_abort(lce__file_t *f)
+{
+    if (f->fp) fclose(f->fp);
+    if (f->tmp) { remove(f->tmp); LCE_FREE(f->tmp); }
+    f->fp = NULL; f->tmp = f->path = NULL;
+}
+
+/* Closes the temporary and renames it over the destination; LCE_ERR_IO (temporary removed, the
+   destination untouched) if any write failed, the close failed or the rename failed. */
+static lce_result lce__file_commit(lce__file_t *f)
+{
+    int ok;
+    if (!f->fp || !f->tmp) { lce__file_abort(f); return LCE_ERR_IO; }
+    ok = !ferror(f->fp) && !LCE__FAULT_COMMIT();
+    ok = (fclose(f->fp) == 0) && ok; /* fclose flushes: a full disk shows here */
+    f->fp = NULL;
+    if (ok && rename(f->tmp, f->path) != 0) {
+#ifdef _WIN32
+        /* Windows rename does not replace: remove, then rename (not atomic there) */
+        ok = remove(f->path) == 0 && rename(f->tmp, f->path) == 0;
+#else
+        ok = 0;
+#endif
+    }
+    if (!ok) remove(f->tmp);
+    LCE_FREE(f->tmp);
+    f->tmp = f->path = NULL;
+    return ok ? LCE_OK : LCE_ERR_IO;
 }
 
 /* ======================================================================================
@@ -4256,11 +4418,13 @@ LCEDEF lce_result lce_tab_save(const lce_table_t *t, const char *path)
     uint64_t ck = LCE_FNV1A_INIT;
     size_t np;
     int ok = 1;
-    char tmp[LCE__PATH_MAX + 8];
+    lce__file_t out;
+    lce_result r;
     if (!t) return LCE_ERR_ARGS;
     np = (size_t)t->npts;
     lce__hdr_pack(t, h);
-    if (!(f = lce__file_begin(path, tmp))) return path && strlen(path) <= LCE__PATH_MAX ? LCE_ERR_IO : LCE_ERR_ARGS;
+    if ((r = lce__file_begin(&out, path, "wb")) != LCE_OK) return r;
+    f = out.fp;
     ok = ok && lce__le_write(f, h, 1, sizeof h, &ck);
     ok = ok && lce__le_write(f, t->W, 8, np, &ck);
     ok = ok && lce__le_write(f, t->P, 8, 9 * np, &ck);
@@ -4269,7 +4433,8 @@ LCEDEF lce_result lce_tab_save(const lce_table_t *t, const char *path)
     ok = ok && lce__le_write(f, t->stage, 1, np, &ck);
     ok = ok && lce__le_write(f, t->imp, 4, np, &ck);
     ok = ok && lce__le_write(f, &ck, 8, 1, NULL);
-    return lce__file_commit(f, tmp, path, ok);
+    if (!ok) { lce__file_abort(&out); return LCE_ERR_IO; }
+    return lce__file_commit(&out);
 }
 
 LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, size_t errsize)
@@ -5711,9 +5876,8 @@ LCEDEF lce_result lce_fem_write_vtk(const char *path, lce_fem_t *fem, const lce_
     int32_t *cells = NULL;
     double *J = NULL, *W = NULL, *dir = NULL;
     FILE *fp;
-    char tmp[LCE__PATH_MAX + 8];
+    lce__file_t out;
     lce_result r = LCE_OK;
-    if (!path || strlen(path) > LCE__PATH_MAX) return LCE_ERR_ARGS;
     pt = (float *)LCE_MALLOC(3 * np * sizeof(float));
     cells = (int32_t *)LCE_MALLOC(5 * fem->ntets * sizeof(int32_t));
     cf = (float *)LCE_MALLOC(3 * (fem->ntets > np ? fem->ntets : np) * sizeof(float));
@@ -5723,7 +5887,8 @@ LCEDEF lce_result lce_fem_write_vtk(const char *path, lce_fem_t *fem, const lce_
     if (!pt || !cells || !cf || !J || !W || (hasdir && !dir)) { r = LCE_ERR_NOMEM; goto done; }
     (void)lce_fem_element_fields(fem, m, J, W, dir); /* a failed element keeps its NaN fields: the
                                                         mesh of a failed state is still written */
-    if (!(fp = lce__file_begin(path, tmp))) { r = LCE_ERR_IO; goto done; }
+    if ((r = lce__file_begin(&out, path, "wb")) != LCE_OK) goto done;
+    fp = out.fp;
     for (k = 0; k < fem->nz; k++)
         for (j = 0; j < PY; j++)
             for (i = 0; i < PX; i++) {
@@ -5772,7 +5937,8 @@ LCEDEF lce_result lce_fem_write_vtk(const char *path, lce_fem_t *fem, const lce_
             }
     ok &= lce__fem_wf(fp, cf, 3 * np);
     ok = fprintf(fp, "\n") > 0 && ok;
-    r = lce__file_commit(fp, tmp, path, ok);
+    if (ok) r = lce__file_commit(&out);
+    else { lce__file_abort(&out); r = LCE_ERR_IO; }
     (void)a;
 done:
     LCE_FREE(pt); LCE_FREE(cells); LCE_FREE(cf); LCE_FREE(J); LCE_FREE(W); LCE_FREE(dir);
@@ -5783,15 +5949,17 @@ done:
 
 LCEDEF lce_result lce_fem_save(const lce_fem_t *fem, const char *path, const double *extra, int nextra)
 {
-    char tmp[LCE__PATH_MAX + 8];
+    lce__file_t out;
     FILE *fp;
+    lce_result r;
     uint64_t h = LCE_FNV1A_INIT;
     int32_t hdr[6];
     double sd[6];
     int ok = 1;
     size_t n3 = 3 * (size_t)fem->nnodes;
-    if (!path || strlen(path) > LCE__PATH_MAX || nextra < 0 || (nextra && !extra)) return LCE_ERR_ARGS;
-    if (!(fp = lce__file_begin(path, tmp))) return LCE_ERR_IO;
+    if (!fem || nextra < 0 || (nextra && !extra)) return LCE_ERR_ARGS;
+    if ((r = lce__file_begin(&out, path, "wb")) != LCE_OK) return r;
+    fp = out.fp;
     hdr[0] = fem->nx; hdr[1] = fem->ny; hdr[2] = fem->nz; hdr[3] = fem->clamp_top;
     hdr[4] = fem->split | (fem->volumetric << 4); hdr[5] = nextra;
     sd[0] = (double)fem->steps; sd[1] = fem->fire_dt; sd[2] = fem->fire_alpha;
@@ -5805,7 +5973,8 @@ LCEDEF lce_result lce_fem_save(const lce_fem_t *fem, const char *path, const dou
     ok = ok && lce__le_write(fp, fem->u, 8, n3, &h);
     ok = ok && lce__le_write(fp, fem->v, 8, n3, &h);
     ok = ok && lce__le_write(fp, &h, 8, 1, NULL);
-    return lce__file_commit(fp, tmp, path, ok);
+    if (!ok) { lce__file_abort(&out); return LCE_ERR_IO; }
+    return lce__file_commit(&out);
 }
 
 LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, int maxextra, int *nextra)
@@ -7288,9 +7457,403 @@ LCEDEF lce_result lce_stab_find(double *p_c, double *theta_c, lce_stab_moduli_at
 }
 
 /* ======================================================================================
-   10. OUTPUT: SVG plots, PNG images
+   10. OUTPUT: SVG plots, PNG images and annotated maps
    ====================================================================================== */
+/* METHOD NOTES
+   Shared helpers (used by every section's file formats; they sit here with the writers, and go to
+   section 1 if an earlier section is to call them):
+     lce__fnv1a      FNV-1a 64-bit (offset basis 0xcbf29ce484222325, prime 0x100000001b3), chainable.
+     lce__wall_seconds  monotonic wall clock: POSIX clock_gettime(CLOCK_MONOTONIC) where the headers
+                     expose it (see the prelude at the top of the file), else C11 timespec_get
+                     (real time, not monotonic), else time() (1 s resolution).
+     lce__put/get_u32, _u64, _f64: little-endian, byte by byte, so files are the same on any host;
+                     doubles travel as their IEEE-754 bit pattern (memcpy to uint64_t).
+     lce__file_begin/commit/abort: atomic file writes (see the section banner). The temporary is
+                     "<path>.tmp<8 hex digits>", created beside path so that rename() replaces path
+                     in one step (POSIX); a symbolic link at path is replaced by the new file, not
+                     followed. Not synced to disk (no fsync): atomic against failed writes and
+                     concurrent readers, not against power loss. On Windows the old file is removed
+                     before the rename (a short window without the file).
+   Deflate (RFC 1951) in a zlib stream (RFC 1950, header 0x78 0x9c, Adler-32 trailer):
+     LZ77 over a 32 KB window: a hash of the next 3 bytes heads a chain through earlier positions
+     (at most LCE__Z_CHAIN links, stopping at a 258-byte match); lazy evaluation as in zlib: a match
+     shorter than LCE__Z_LAZY is deferred when the next position has a longer one. Tokens are cut into
+     blocks of LCE__Z_BLOCK; each block is emitted as the cheapest of stored, fixed-Huffman and
+     dynamic-Huffman (exact bit counts), so incompressible input grows by 5 bytes per block (a
+     block of literals is 32 KB: 0.015%, measured 3000000 -> 3001523 bytes on random RGB).
+     Huffman code lengths from the two-queue tree on sorted frequencies; when a code is deeper than
+     the limit (15 bits, 7 for the code-length code) the frequencies are halved (rounding up, so no
+     used symbol vanishes) and the tree rebuilt: not optimal, but within a fraction of a percent, and
+     the loop ends because equal frequencies give a balanced tree. A code with fewer than two used
+     symbols gets a second, unused length-1 code, so every code is complete (strict inflaters accept).
+   PNG (ISO/IEC 15948, W3C PNG 2nd ed.): IHDR 8-bit RGB or palette (then PLTE), one IDAT, IEND,
+     CRC-32 per chunk (table of the reflected polynomial 0xEDB88320). Each row's filter (None, Sub, Up, Average, Paeth) is the
+     one minimising the sum of |filtered byte| read as signed bytes (spec section 12.8 heuristic).
+   Map: the image is drawn in palette indices (250 colour-map levels, then white, black, the NaN
+     grey, the box grey) and written as an 8-bit palette PNG, a third of the RGB data before
+     compression; each sample is a scale x scale block (nearest sample, no smoothing, so what is
+     seen is the data; the pixel aspect is that of the samples, the arrow is mapped through the
+     axes' units per pixel so it points the right way on anisotropic axes). Ticks are 1/2/5 x 10^k
+     steps, coarsened until the labels fit, refined until two fall inside the range. The font is 95
+     glyphs of 5x9 bits (7 above the baseline, 2 descender rows), one uint64_t per glyph, row r in
+     bits 5r..5r+4, leftmost column in the highest of those bits. */
 
+
+/* ---- growable byte buffer and LSB-first bit writer ---- */
+typedef struct lce__buf { unsigned char *p; size_t n, cap; int err; } lce__buf_t;
+
+static int lce__buf_reserve(lce__buf_t *b, size_t extra)
+{
+    size_t want = b->n + extra, cap = b->cap ? b->cap : 4096;
+    unsigned char *q;
+    if (b->err) return 0;
+    if (want <= b->cap) return 1;
+    while (cap < want) cap *= 2;
+    q = (unsigned char *)LCE_REALLOC(b->p, cap);
+    if (!q) { b->err = 1; return 0; }
+    b->p = q; b->cap = cap;
+    return 1;
+}
+static void lce__buf_put(lce__buf_t *b, const void *d, size_t n)
+{
+    if (n && lce__buf_reserve(b, n)) { memcpy(b->p + b->n, d, n); b->n += n; }
+}
+
+typedef struct lce__bitw { lce__buf_t *b; uint32_t acc; int nacc; } lce__bitw_t;
+
+static void lce__bits(lce__bitw_t *w, uint32_t v, int n) /* n <= 24 */
+{
+    w->acc |= v << w->nacc;
+    w->nacc += n;
+    while (w->nacc >= 8) {
+        unsigned char c = (unsigned char)w->acc;
+        if (w->b->n < w->b->cap) w->b->p[w->b->n++] = c;
+        else lce__buf_put(w->b, &c, 1);
+        w->acc >>= 8; w->nacc -= 8;
+    }
+}
+static void lce__bits_align(lce__bitw_t *w)
+{
+    if (w->nacc > 0) lce__bits(w, 0, 8 - w->nacc);
+}
+
+/* ---- Huffman codes ---- */
+/* Code lengths len[0..n) for frequencies freq[0..n), no code longer than maxbits (see the notes). */
+static void lce__huff_lengths(const uint32_t *freq, int n, int maxbits, unsigned char *len)
+{
+    uint32_t f[288], w[2 * 288];
+    int sym[288], parent[2 * 288], depth[2 * 288];
+    int m, i, j;
+    for (i = 0; i < n; i++) { f[i] = freq[i]; len[i] = 0; }
+    for (;;) {
+        int nl, ni, li = 0, ii, maxd = 0;
+        m = 0;
+        for (i = 0; i < n; i++)
+            if (f[i]) sym[m++] = i;
+        if (m < 2) { /* a complete code needs two symbols: add an unused one */
+            int a = m ? sym[0] : 0;
+            len[a] = 1; len[a == 0 ? 1 : 0] = 1;
+            return;
+        }
+        for (i = 1; i < m; i++) { /* insertion sort by frequency (n <= 288) */
+            int s = sym[i];
+            for (j = i; j > 0 && f[sym[j - 1]] > f[s]; j--) sym[j] = sym[j - 1];
+            sym[j] = s;
+        }
+        /* nodes 0..m-1 are the sorted leaves, m.. the internal nodes in creation order */
+        for (i = 0; i < m; i++) w[i] = f[sym[i]];
+        nl = m; ni = m; ii = m;
+        for (i = 0; i < m - 1; i++) {
+            int k, a[2];
+            for (k = 0; k < 2; k++) {
+                if (li < nl && (ii >= ni || w[li] <= w[ii])) a[k] = li++;
+                else a[k] = ii++;
+            }
+            w[ni] = w[a[0]] + w[a[1]];
+            parent[a[0]] = parent[a[1]] = ni;
+            ni++;
+        }
+        depth[ni - 1] = 0;
+        for (i = ni - 2; i >= 0; i--) {
+            depth[i] = depth[parent[i]] + 1;
+            if (i < m && depth[i] > maxd) maxd = depth[i];
+        }
+        if (maxd <= maxbits) {
+            for (i = 0; i < m; i++) len[sym[i]] = (unsigned char)depth[i];
+            return;
+        }
+        for (i = 0; i < n; i++) f[i] = (f[i] + 1) / 2;
+    }
+}
+
+/* Canonical codes (RFC 1951 3.2.2), bit-reversed for the LSB-first stream. */
+static void lce__huff_codes(const unsigned char *len, int n, uint16_t *code)
+{
+    int count[16] = {0}, next[16], i, b, c = 0;
+    for (i = 0; i < n; i++) count[len[i]]++;
+    count[0] = 0;
+    for (b = 1; b < 16; b++) { c = (c + count[b - 1]) << 1; next[b] = c; }
+    for (i = 0; i < n; i++)
+        if (len[i]) {
+            int v = next[len[i]]++, r = 0;
+            for (b = 0; b < len[i]; b++) { r = (r << 1) | (v & 1); v >>= 1; }
+            code[i] = (uint16_t)r;
+        }
+}
+
+/* ---- deflate ---- */
+#define LCE__Z_WIN 32768
+#define LCE__Z_HBITS 15
+#define LCE__Z_CHAIN 128
+#define LCE__Z_LAZY 32
+#define LCE__Z_BLOCK 32768
+
+static const uint16_t lce__z_lbase[29] = {3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17, 19, 23, 27, 31,
+                                          35, 43, 51, 59, 67, 83, 99, 115, 131, 163, 195, 227, 258};
+static const unsigned char lce__z_lext[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2,
+                                              3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
+static const uint16_t lce__z_dbase[30] = {1, 2, 3, 4, 5, 7, 9, 13, 17, 25, 33, 49, 65, 97, 129, 193,
+                                          257, 385, 513, 769, 1025, 1537, 2049, 3073, 4097, 6145,
+                                          8193, 12289, 16385, 24577};
+static const unsigned char lce__z_dext[30] = {0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6,
+                                              7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13};
+static const unsigned char lce__z_clorder[19] = {16, 17, 18, 0, 8, 7, 9, 6, 10, 5, 11, 4, 12, 3, 13, 2,
+                                                 14, 1, 15};
+
+typedef struct lce__z {
+    const unsigned char *in; size_t n;
+    int32_t head[1 << LCE__Z_HBITS], prev[LCE__Z_WIN];
+    size_t ins;                          /* positions below this are in the hash chains */
+    uint16_t tlen[LCE__Z_BLOCK], tval[LCE__Z_BLOCK]; /* len 0: literal tval; else length, distance */
+    unsigned char lcode[259], dcode_lo[512]; /* length -> code; distance-1 >> 0/7 -> code */
+    int nt;
+    size_t bstart;                       /* input offset where the current block starts */
+    lce__bitw_t w;
+} lce__z_t;
+
+static int lce__z_dcode(const lce__z_t *z, int d)
+{
+    return d <= 256 ? z->dcode_lo[d - 1] : z->dcode_lo[256 + ((d - 1) >> 7)];
+}
+
+static uint32_t lce__z_hash(const unsigned char *p)
+{
+    uint32_t v = (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16;
+    return (v * 2654435761u) >> (32 - LCE__Z_HBITS);
+}
+
+/* longest match for position i among earlier positions within the window */
+static int lce__z_find(lce__z_t *z, size_t i, int *dist)
+{
+    const unsigned char *in = z->in;
+    size_t maxlen = z->n - i;
+    int best = 0, chain = LCE__Z_CHAIN;
+    int32_t c;
+    if (maxlen < 3) return 0;
+    if (maxlen > 258) maxlen = 258;
+    while (z->ins < i) { /* bring the chains up to i - 1 */
+        size_t p = z->ins++;
+        if (p + 3 <= z->n) {
+            uint32_t h = lce__z_hash(in + p);
+            z->prev[p & (LCE__Z_WIN - 1)] = z->head[h];
+            z->head[h] = (int32_t)p;
+        }
+    }
+    c = z->head[lce__z_hash(in + i)];
+    while (c >= 0 && i - (size_t)c <= LCE__Z_WIN && chain-- > 0) {
+        const unsigned char *a = in + c, *b = in + i;
+        if (a[best] == b[best] && a[0] == b[0] && a[1] == b[1]) {
+            size_t l = 2;
+            while (l < maxlen && a[l] == b[l]) l++;
+            if ((int)l > best) {
+                best = (int)l; *dist = (int)(i - (size_t)c);
+                if (l == maxlen) break;
+            }
+        }
+        {
+            int32_t nx = z->prev[c & (LCE__Z_WIN - 1)];
+            if (nx >= c) break; /* a slot reused by a newer position: the chain ends */
+            c = nx;
+        }
+    }
+    return best >= 3 ? best : 0;
+}
+
+/* Emits the tokens gathered so far as one block (stored, fixed or dynamic, whichever is shortest). */
+static void lce__z_block(lce__z_t *z, size_t bend, int final)
+{
+    uint32_t lf[286], df[30], cf[19];
+    unsigned char ll[286 + 30], *dl = ll + 286, cl[19], fl[288], fd[30], rle[286 + 30], rlx[286 + 30];
+    uint16_t lc[286], dc[30], cc[19];
+    int i, k, nlit, ndist, nclen, nrle = 0;
+    uint64_t extra = 0, cdyn, cfix, csto, nbytes = bend - z->bstart;
+    memset(lf, 0, sizeof lf); memset(df, 0, sizeof df); memset(cf, 0, sizeof cf);
+    for (k = 0; k < z->nt; k++) {
+        if (!z->tlen[k]) lf[z->tval[k]]++;
+        else {
+            int a = z->lcode[z->tlen[k]], d = lce__z_dcode(z, z->tval[k]);
+            lf[257 + a]++; df[d]++;
+            extra += lce__z_lext[a] + lce__z_dext[d];
+        }
+    }
+    lf[256] = 1;
+    lce__huff_lengths(lf, 286, 15, ll);
+    lce__huff_lengths(df, 30, 15, dl);
+    for (nlit = 286; nlit > 257 && !ll[nlit - 1]; nlit--) {}
+    for (ndist = 30; ndist > 1 && !dl[ndist - 1]; ndist--) {}
+    /* run-length code of the literal/length lengths followed by the distance lengths (RFC 3.2.7) */
+    {
+        unsigned char all[286 + 30];
+        int tot = nlit + ndist;
+        memcpy(all, ll, (size_t)nlit); memcpy(all + nlit, dl, (size_t)ndist);
+        for (i = 0; i < tot;) {
+            int r = 1;
+            while (i + r < tot && all[i + r] == all[i]) r++;
+            if (all[i] == 0 && r >= 3) {
+                if (r > 138) r = 138;
+                if (r <= 10) { rle[nrle] = 17; rlx[nrle++] = (unsigned char)(r - 3); }
+                else { rle[nrle] = 18; rlx[nrle++] = (unsigned char)(r - 11); }
+                i += r;
+            } else if (all[i] != 0 && r >= 4) {
+                rle[nrle] = all[i]; rlx[nrle++] = 0; i++;
+                r--;
+                if (r > 6) r = 6;
+                rle[nrle] = 16; rlx[nrle++] = (unsigned char)(r - 3);
+                i += r;
+            } else { rle[nrle] = all[i]; rlx[nrle++] = 0; i++; }
+        }
+    }
+    for (i = 0; i < nrle; i++) cf[rle[i]]++;
+    lce__huff_lengths(cf, 19, 7, cl);
+    for (nclen = 19; nclen > 4 && !cl[lce__z_clorder[nclen - 1]]; nclen--) {}
+    /* exact sizes in bits */
+    cdyn = 3 + 5 + 5 + 4 + 3 * (uint64_t)nclen + extra;
+    for (i = 0; i < nrle; i++) cdyn += cl[rle[i]] + (rle[i] == 16 ? 2 : rle[i] == 17 ? 3 : rle[i] == 18 ? 7 : 0);
+    for (i = 0; i < 286; i++) cdyn += (uint64_t)lf[i] * ll[i];
+    for (i = 0; i < 30; i++) cdyn += (uint64_t)df[i] * dl[i];
+    for (i = 0; i < 288; i++) fl[i] = (unsigned char)(i < 144 ? 8 : i < 256 ? 9 : i < 280 ? 7 : 8);
+    for (i = 0; i < 30; i++) fd[i] = 5;
+    cfix = 3 + extra;
+    for (i = 0; i < 286; i++) cfix += (uint64_t)lf[i] * fl[i];
+    for (i = 0; i < 30; i++) cfix += (uint64_t)df[i] * 5;
+    csto = 8 * (nbytes + 5 * (nbytes / 65535 + 1)) + 8; /* with up to a byte of alignment */
+
+    if (csto < cdyn && csto < cfix) {
+        size_t pos = z->bstart;
+        do {
+            size_t len = bend - pos > 65535 ? 65535 : bend - pos;
+            unsigned char hdr[4];
+            lce__bits(&z->w, (final && pos + len == bend) ? 1u : 0u, 3);
+            lce__bits_align(&z->w);
+            hdr[0] = (unsigned char)len; hdr[1] = (unsigned char)(len >> 8);
+            hdr[2] = (unsigned char)~len; hdr[3] = (unsigned char)(~len >> 8);
+            lce__buf_put(z->w.b, hdr, 4);
+            lce__buf_put(z->w.b, z->in + pos, len);
+            pos += len;
+        } while (pos < bend);
+    } else {
+        const unsigned char *L = ll, *D = dl;
+        if (cfix <= cdyn) {
+            lce__bits(&z->w, final ? 3u : 2u, 3); /* BTYPE 01 */
+            L = fl; D = fd;
+            lce__huff_codes(fl, 286, lc); lce__huff_codes(fd, 30, dc);
+        } else {
+            lce__bits(&z->w, final ? 5u : 4u, 3); /* BTYPE 10 */
+            lce__bits(&z->w, (uint32_t)(nlit - 257), 5);
+            lce__bits(&z->w, (uint32_t)(ndist - 1), 5);
+            lce__bits(&z->w, (uint32_t)(nclen - 4), 4);
+            for (i = 0; i < nclen; i++) lce__bits(&z->w, cl[lce__z_clorder[i]], 3);
+            lce__huff_codes(cl, 19, cc);
+            for (i = 0; i < nrle; i++) {
+                lce__bits(&z->w, cc[rle[i]], cl[rle[i]]);
+                if (rle[i] >= 16) lce__bits(&z->w, rlx[i], rle[i] == 16 ? 2 : rle[i] == 17 ? 3 : 7);
+            }
+            lce__huff_codes(ll, 286, lc); lce__huff_codes(dl, 30, dc);
+        }
+        for (k = 0; k < z->nt; k++) {
+            if (!z->tlen[k]) lce__bits(&z->w, lc[z->tval[k]], L[z->tval[k]]);
+            else {
+                int len = z->tlen[k], d = z->tval[k], a = z->lcode[len], b = lce__z_dcode(z, d);
+                lce__bits(&z->w, lc[257 + a], L[257 + a]);
+                if (lce__z_lext[a]) lce__bits(&z->w, (uint32_t)(len - lce__z_lbase[a]), lce__z_lext[a]);
+                lce__bits(&z->w, dc[b], D[b]);
+                if (lce__z_dext[b]) lce__bits(&z->w, (uint32_t)(d - lce__z_dbase[b]), lce__z_dext[b]);
+            }
+        }
+        lce__bits(&z->w, lc[256], L[256]);
+    }
+    z->nt = 0;
+    z->bstart = bend;
+}
+
+static uint32_t lce__adler32(const unsigned char *p, size_t n)
+{
+    uint32_t a = 1, b = 0;
+    while (n > 0) {
+        size_t k = n < 5552 ? n : 5552; /* largest run without 32-bit overflow (zlib's NMAX) */
+        n -= k;
+        while (k--) { a += *p++; b += a; }
+        a %= 65521u; b %= 65521u;
+    }
+    return (b << 16) | a;
+}
+
+/* zlib stream (RFC 1950) of in[0..n) into *out (allocated, *outn bytes; free with LCE_FREE). */
+LCE__MAYBE_UNUSED static lce_result lce__zlib_compress(unsigned char **out, size_t *outn, const unsigned char *in, size_t n)
+{
+    lce__z_t *z;
+    lce__buf_t b = {NULL, 0, 0, 0};
+    size_t i = 0;
+    int k, len = 0, dist = 0, pending = 0;
+    unsigned char tail[4];
+    *out = NULL; *outn = 0;
+    if ((!in && n) || n > 0x7fffffffu) return LCE_ERR_ARGS;
+    z = (lce__z_t *)LCE_MALLOC(sizeof *z);
+    if (!z) return LCE_ERR_NOMEM;
+    z->in = in; z->n = n; z->ins = 0; z->nt = 0; z->bstart = 0;
+    for (k = 0; k < (1 << LCE__Z_HBITS); k++) z->head[k] = -1;
+    for (k = 0; k < 29; k++) { /* length -> code */
+        int l, top = k < 28 ? lce__z_lbase[k + 1] : 259;
+        for (l = lce__z_lbase[k]; l < top && l <= 258; l++) z->lcode[l] = (unsigned char)k;
+    }
+    z->lcode[258] = 28;
+    for (k = 0; k < 30; k++) { /* distance -> code, direct below 257, by d-1 >> 7 above */
+        int d, top = k < 29 ? lce__z_dbase[k + 1] : 32769;
+        for (d = lce__z_dbase[k]; d < top; d++) {
+            if (d <= 256) z->dcode_lo[d - 1] = (unsigned char)k;
+            else z->dcode_lo[256 + ((d - 1) >> 7)] = (unsigned char)k;
+        }
+    }
+    z->w.b = &b; z->w.acc = 0; z->w.nacc = 0;
+    lce__buf_reserve(&b, n / 2 + 64);
+    { static const unsigned char hdr[2] = {0x78, 0x9c}; lce__buf_put(&b, hdr, 2); }
+    while (i < n && !b.err) {
+        if (!pending) len = lce__z_find(z, i, &dist);
+        pending = 0;
+        if (len && len < LCE__Z_LAZY && i + 1 < n) { /* lazy: a longer match one byte later wins */
+            int d2 = 0, l2 = lce__z_find(z, i + 1, &d2);
+            if (l2 > len) {
+                z->tlen[z->nt] = 0; z->tval[z->nt++] = in[i];
+                i++; len = l2; dist = d2; pending = 1;
+                if (z->nt == LCE__Z_BLOCK) lce__z_block(z, i, 0);
+                continue;
+            }
+        }
+        if (len) { z->tlen[z->nt] = (uint16_t)len; z->tval[z->nt++] = (uint16_t)dist; i += (size_t)len; }
+        else { z->tlen[z->nt] = 0; z->tval[z->nt++] = in[i]; i++; }
+        if (z->nt == LCE__Z_BLOCK) lce__z_block(z, i, 0);
+    }
+    lce__z_block(z, n, 1);
+    lce__bits_align(&z->w);
+    lce__put_be32(tail, lce__adler32(in, n));
+    lce__buf_put(&b, tail, 4);
+    LCE_FREE(z);
+    if (b.err) { LCE_FREE(b.p); return LCE_ERR_NOMEM; }
+    *out = b.p; *outn = b.n;
+    return LCE_OK;
+}
+
+/* ---- PNG ---- */
 static uint32_t lce__crc_table[256];
 static int lce__crc_ready = 0;
 
@@ -7312,66 +7875,84 @@ static uint32_t lce__crc32(uint32_t crc, const unsigned char *p, size_t n)
     return ~crc;
 }
 
-static void lce__be32(unsigned char *p, uint32_t v)
-{
-    p[0] = (unsigned char)(v >> 24); p[1] = (unsigned char)(v >> 16);
-    p[2] = (unsigned char)(v >> 8); p[3] = (unsigned char)v;
-}
-
-static int lce__png_chunk(FILE *fp, const char *type, const unsigned char *data, uint32_t n)
+static void lce__png_chunk(FILE *fp, const char *type, const unsigned char *data, uint32_t n)
 {
     unsigned char hdr[8], crcb[4];
     uint32_t crc;
-    lce__be32(hdr, n);
+    lce__put_be32(hdr, n);
     memcpy(hdr + 4, type, 4);
     crc = lce__crc32(0, hdr + 4, 4);
     if (n) crc = lce__crc32(crc, data, n);
-    lce__be32(crcb, crc);
-    return fwrite(hdr, 1, 8, fp) == 8 && (n == 0 || fwrite(data, 1, n, fp) == n) &&
-           fwrite(crcb, 1, 4, fp) == 4;
+    lce__put_be32(crcb, crc);
+    fwrite(hdr, 1, 8, fp); /* errors are sticky: lce__file_commit sees them */
+    if (n) fwrite(data, 1, n, fp);
+    fwrite(crcb, 1, 4, fp);
+}
+
+static int lce__paeth(int a, int b, int c)
+{
+    int p = a + b - c, pa = abs(p - a), pb = abs(p - b), pc = abs(p - c);
+    return pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+}
+
+/* 8-bit PNG of pix (bpp = 3: RGB; bpp = 1: indices into pal[3*npal], 1 <= npal <= 256) */
+static lce_result lce__png_write(const char *path, int w, int h, const unsigned char *pix, int bpp,
+                                 const unsigned char *pal, int npal)
+{
+    static const unsigned char sig[8] = {137, 80, 78, 71, 13, 10, 26, 10};
+    unsigned char ihdr[13], *raw, *z = NULL, *cand;
+    size_t stride, rawn, zn = 0;
+    lce__file_t f;
+    lce_result r;
+    int y;
+    if (w <= 0 || h <= 0 || !pix || (double)w * h > (double)(1 << 28)) return LCE_ERR_ARGS;
+    stride = (size_t)bpp * w;
+    rawn = (size_t)h * (stride + 1);
+    raw = (unsigned char *)LCE_MALLOC(rawn);
+    cand = (unsigned char *)LCE_MALLOC(5 * stride);
+    if (!raw || !cand) { LCE_FREE(raw); LCE_FREE(cand); return LCE_ERR_NOMEM; }
+    for (y = 0; y < h; y++) { /* the five filters of each row; keep the least sum of |signed byte| */
+        const unsigned char *cur = pix + (size_t)y * stride, *up = y ? cur - stride : NULL;
+        unsigned long best = 0;
+        int ft, bestf = 0;
+        size_t x;
+        for (ft = 0; ft < 5; ft++) {
+            unsigned char *o = cand + (size_t)ft * stride;
+            unsigned long sum = 0;
+            for (x = 0; x < stride; x++) {
+                int a = x >= (size_t)bpp ? cur[x - bpp] : 0, b = up ? up[x] : 0;
+                int c = (x >= (size_t)bpp && up) ? up[x - bpp] : 0;
+                int pred = ft == 0 ? 0 : ft == 1 ? a : ft == 2 ? b : ft == 3 ? (a + b) / 2 : lce__paeth(a, b, c);
+                unsigned char v = (unsigned char)(cur[x] - pred);
+                o[x] = v;
+                sum += v < 128 ? v : 256u - v;
+            }
+            if (ft == 0 || sum < best) { best = sum; bestf = ft; }
+        }
+        raw[(size_t)y * (stride + 1)] = (unsigned char)bestf;
+        memcpy(raw + (size_t)y * (stride + 1) + 1, cand + (size_t)bestf * stride, stride);
+    }
+    LCE_FREE(cand);
+    r = lce__zlib_compress(&z, &zn, raw, rawn);
+    LCE_FREE(raw);
+    if (r != LCE_OK) return r;
+    lce__put_be32(ihdr, (uint32_t)w); lce__put_be32(ihdr + 4, (uint32_t)h);
+    ihdr[8] = 8; ihdr[9] = (unsigned char)(bpp == 3 ? 2 : 3); /* 8-bit RGB or palette */
+    ihdr[10] = 0; ihdr[11] = 0; ihdr[12] = 0;                  /* deflate, adaptive filters, no interlace */
+    r = lce__file_begin(&f, path, "wb");
+    if (r != LCE_OK) { LCE_FREE(z); return r; }
+    fwrite(sig, 1, 8, f.fp);
+    lce__png_chunk(f.fp, "IHDR", ihdr, 13);
+    if (bpp == 1) lce__png_chunk(f.fp, "PLTE", pal, (uint32_t)(3 * npal));
+    lce__png_chunk(f.fp, "IDAT", z, (uint32_t)zn);
+    lce__png_chunk(f.fp, "IEND", NULL, 0);
+    LCE_FREE(z);
+    return lce__file_commit(&f);
 }
 
 LCEDEF lce_result lce_png_write_rgb(const char *path, int w, int h, const unsigned char *rgb)
 {
-    static const unsigned char sig[8] = {137, 80, 78, 71, 13, 10, 26, 10};
-    unsigned char ihdr[13], *raw, *z;
-    size_t rawn, zn, nblk, i, pos = 0, zp = 0;
-    uint32_t a1 = 1, a2 = 0;
-    FILE *fp;
-    int y, ok;
-    if (w <= 0 || h <= 0 || !rgb) return LCE_ERR_ARGS;
-    rawn = (size_t)h * (size_t)(3 * w + 1);
-    raw = (unsigned char *)LCE_MALLOC(rawn);
-    nblk = rawn / 65535 + 1;
-    z = (unsigned char *)LCE_MALLOC(rawn + 5 * nblk + 6);
-    if (!raw || !z) { LCE_FREE(raw); LCE_FREE(z); return LCE_ERR_NOMEM; }
-    for (y = 0; y < h; y++) { /* filter type 0 per scanline */
-        raw[(size_t)y * (3 * w + 1)] = 0;
-        memcpy(raw + (size_t)y * (3 * w + 1) + 1, rgb + (size_t)y * 3 * w, (size_t)3 * w);
-    }
-    z[zp++] = 0x78; z[zp++] = 0x01; /* zlib header: deflate, 32K window, no dictionary */
-    while (pos < rawn || pos == 0) {
-        size_t n = rawn - pos > 65535 ? 65535 : rawn - pos;
-        z[zp++] = (unsigned char)(pos + n == rawn ? 1 : 0); /* stored block, BFINAL on the last */
-        z[zp++] = (unsigned char)(n & 0xff); z[zp++] = (unsigned char)(n >> 8);
-        z[zp++] = (unsigned char)(~n & 0xff); z[zp++] = (unsigned char)((~n >> 8) & 0xff);
-        memcpy(z + zp, raw + pos, n);
-        zp += n; pos += n;
-        if (n == 0) break;
-    }
-    for (i = 0; i < rawn; i++) { a1 = (a1 + raw[i]) % 65521u; a2 = (a2 + a1) % 65521u; }
-    lce__be32(z + zp, (a2 << 16) | a1);
-    zp += 4;
-    zn = zp;
-    lce__be32(ihdr, (uint32_t)w); lce__be32(ihdr + 4, (uint32_t)h);
-    ihdr[8] = 8; ihdr[9] = 2; ihdr[10] = 0; ihdr[11] = 0; ihdr[12] = 0; /* 8-bit RGB */
-    fp = fopen(path, "wb");
-    if (!fp) { LCE_FREE(raw); LCE_FREE(z); return LCE_ERR_IO; }
-    ok = fwrite(sig, 1, 8, fp) == 8 && lce__png_chunk(fp, "IHDR", ihdr, 13) &&
-         lce__png_chunk(fp, "IDAT", z, (uint32_t)zn) && lce__png_chunk(fp, "IEND", NULL, 0);
-    ok = (fclose(fp) == 0) && ok;
-    LCE_FREE(raw); LCE_FREE(z);
-    return ok ? LCE_OK : LCE_ERR_IO;
+    return lce__png_write(path, w, h, rgb, 3, NULL, 0);
 }
 
 LCEDEF void lce_colormap(double t, unsigned char rgb[3])
@@ -7389,111 +7970,453 @@ LCEDEF void lce_colormap(double t, unsigned char rgb[3])
     for (i = 0; i < 3; i++) rgb[i] = (unsigned char)(c[k][i] + s * (c[k + 1][i] - c[k][i]) + 0.5);
 }
 
-LCEDEF lce_result lce_png_write_field(const char *path, int w, int h, const double *v, double vmin,
-                                      double vmax, int scale)
+/* ---- raster drawing: pixels, rectangles, thick lines, bitmap text ---- */
+static const uint64_t lce__font[95] = { /* ASCII 32..126, see the method notes */
+    0x000000000000ull, 0x000100421084ull, 0x00000000014aull, 0x000295f57d4aull, 0x00013c5751e4ull, /*   ! " # $ */
+    0x0000e6820b38ull, 0x00036554524cull, 0x000000000084ull, 0x000088842082ull, 0x000208210888ull, /* % & ' ( ) */
+    0x000009575480ull, 0x0000084f9080ull, 0x082318000000ull, 0x0000000f8000ull, 0x000318000000ull, /* * + , - . */
+    0x000020820820ull, 0x0003a39ace2eull, 0x000388421184ull, 0x0007d041062eull, 0x0003a211105full, /* / 0 1 2 3 */
+    0x000085f928c2ull, 0x0003a210fa1full, 0x0003a31f4106ull, 0x00021082083full, 0x0003a317462eull, /* 4 5 6 7 8 */
+    0x00030417c62eull, 0x000018c03180ull, 0x004118c03180ull, 0x000088882082ull, 0x000001f07c00ull, /* 9 : ; < = */
+    0x000208208888ull, 0x00010041062eull, 0x0003a17ade2eull, 0x0004631fc62eull, 0x0007a31f463eull, /* > ? @ A B */
+    0x0003a308422eull, 0x00072518c65cull, 0x0007e10f421full, 0x0004210f421full, 0x0003e31bc22eull, /* C D E F G */
+    0x0004631fc631ull, 0x00038842108eull, 0x000324210847ull, 0x0004654c5251ull, 0x0007e1084210ull, /* H I J K L */
+    0x0004631ad771ull, 0x00046319d731ull, 0x0003a318c62eull, 0x0004210f463eull, 0x00036558c62eull, /* M N O P Q */
+    0x0004654f463eull, 0x00078217420full, 0x00010842109full, 0x0003a318c631ull, 0x00011518c631ull, /* R S T U V */
+    0x0004775ac631ull, 0x000462a22a31ull, 0x000108422a31ull, 0x0007e082083full, 0x00039084210eull, /* W X Y Z [ */
+    0x000002222200ull, 0x00038421084eull, 0x000000004544ull, 0x00f800000000ull, 0x000000000088ull, /* \ ] ^ _ ` */
+    0x0003e2f0b800ull, 0x0007a31cda10ull, 0x0003a3083800ull, 0x0003e319b421ull, 0x0003a1f8b800ull, /* a b c d e */
+    0x0002108e2126ull, 0x0e885f18bc00ull, 0x0004631cda10ull, 0x000388423004ull, 0x0c9084211802ull, /* f g h i j */
+    0x0004a98a4a10ull, 0x00038842108cull, 0x0004635ae800ull, 0x0004631cd800ull, 0x0003a318b800ull, /* k l m n o */
+    0x1087a318f800ull, 0x010be318bc00ull, 0x0004210cd800ull, 0x000782e83800ull, 0x000192847108ull, /* p q r s t */
+    0x00036718c400ull, 0x00011518c400ull, 0x0002ab58c400ull, 0x000454454400ull, 0x0e885f18c400ull, /* u v w x y */
+    0x0007d0417c00ull, 0x000088441082ull, 0x000108421084ull, 0x000208411088ull, 0x0000002aa000ull  /* z { | } ~ */
+};
+
+/* the map is drawn in palette indices: LCE__MAP_LEVELS colour-map levels, then the annotation inks */
+#define LCE__MAP_LEVELS 250
+enum { LCE__INK_WHITE = LCE__MAP_LEVELS, LCE__INK_BLACK, LCE__INK_NAN, LCE__INK_BOX, LCE__INK_COUNT };
+typedef struct lce__img { unsigned char *p; int w, h; } lce__img_t;
+
+static void lce__img_px(lce__img_t *im, int x, int y, int c)
 {
-    int W, H, bar = 24, gap = 8, x, y, i;
-    unsigned char *img;
-    lce_result r;
-    if (w <= 0 || h <= 0 || !v) return LCE_ERR_ARGS;
-    if (scale < 1) scale = 1;
-    if (!(vmax > vmin)) {
-        vmin = HUGE_VAL; vmax = -HUGE_VAL;
-        for (i = 0; i < w * h; i++)
-            if (lce__finite(v[i])) { vmin = v[i] < vmin ? v[i] : vmin; vmax = v[i] > vmax ? v[i] : vmax; }
-        if (!(vmax > vmin)) { vmin -= 0.5; vmax += 0.5; }
-        if (!lce__finite(vmin)) { vmin = 0; vmax = 1; }
+    if (x >= 0 && y >= 0 && x < im->w && y < im->h) im->p[(size_t)y * im->w + x] = (unsigned char)c;
+}
+static void lce__img_rect(lce__img_t *im, int x, int y, int w, int h, int c)
+{
+    int i, j;
+    for (j = y; j < y + h; j++)
+        for (i = x; i < x + w; i++) lce__img_px(im, i, j, c);
+}
+/* a line of thickness th (a th x th square stamped every pixel step) */
+static void lce__img_line(lce__img_t *im, double xa, double ya, double xb, double yb, int th, int c)
+{
+    double dx = xb - xa, dy = yb - ya, L = fabs(dx) > fabs(dy) ? fabs(dx) : fabs(dy);
+    int k, n = (int)ceil(L) + 1;
+    for (k = 0; k < n; k++) {
+        double t = n > 1 ? (double)k / (n - 1) : 0;
+        lce__img_rect(im, (int)floor(xa + t * dx - 0.5 * (th - 1) + 0.5),
+                      (int)floor(ya + t * dy - 0.5 * (th - 1) + 0.5), th, th, c);
     }
-    W = w * scale + gap + bar + 10;
-    H = h * scale;
-    if (H < 64) H = 64;
-    img = (unsigned char *)LCE_MALLOC((size_t)W * H * 3);
-    if (!img) return LCE_ERR_NOMEM;
-    memset(img, 255, (size_t)W * H * 3);
-    for (y = 0; y < h * scale; y++)
-        for (x = 0; x < w * scale; x++) {
-            double t = (v[(y / scale) * w + x / scale] - vmin) / (vmax - vmin);
-            lce_colormap(t, img + ((size_t)y * W + x) * 3);
-        }
-    for (y = 0; y < H; y++) { /* colour bar: vmax at the top, vmin at the bottom, 5 tick marks */
-        unsigned char c[3];
-        lce_colormap(1.0 - (double)y / (H - 1), c);
-        for (x = w * scale + gap; x < w * scale + gap + bar; x++) memcpy(img + ((size_t)y * W + x) * 3, c, 3);
-        if (y % ((H - 1) / 4 > 0 ? (H - 1) / 4 : 1) == 0 || y == H - 1)
-            for (x = w * scale + gap + bar; x < W - 2; x++) memset(img + ((size_t)y * W + x) * 3, 0, 3);
+}
+static int lce__text_w(const char *s, int sc) { int n = s ? (int)strlen(s) : 0; return n ? (6 * n - 1) * sc : 0; }
+/* text with its top-left corner (cap height 7 sc, descenders 2 sc below) at (x, y); vertical != 0:
+   rotated a quarter turn anticlockwise, reading upwards, its first letter's bottom-left at (x, y) */
+static void lce__img_text(lce__img_t *im, int x, int y, const char *s, int sc, int vertical, int c)
+{
+    int k, r, col;
+    for (k = 0; s && s[k]; k++) {
+        int ch = (unsigned char)s[k];
+        uint64_t g = lce__font[(ch >= 32 && ch <= 126 ? ch : '?') - 32];
+        for (r = 0; r < 9; r++)
+            for (col = 0; col < 5; col++)
+                if ((g >> (5 * r + 4 - col)) & 1) {
+                    int gx = 6 * k + col;
+                    if (!vertical) lce__img_rect(im, x + gx * sc, y + r * sc, sc, sc, c);
+                    else lce__img_rect(im, x + r * sc, y - (gx + 1) * sc, sc, sc, c);
+                }
     }
-    r = lce_png_write_rgb(path, W, H, img);
-    LCE_FREE(img);
-    return r;
 }
 
 /* "nice" tick spacing: 1, 2 or 5 times a power of ten, about n ticks over [lo, hi] */
 static double lce__nice_step(double lo, double hi, int n)
 {
     double raw = (hi - lo) / n, p, f;
-    if (!(raw > 0)) return 1.0;
+    if (!(raw > 0) || !lce__finite(raw)) return 1.0;
     p = pow(10.0, floor(log10(raw)));
     f = raw / p;
     return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * p;
 }
+/* a nice step with at least two ticks inside [lo, hi] (refined 5 -> 2 -> 1 -> 0.5 as needed) */
+static double lce__nice_ticks(double lo, double hi, int n)
+{
+    double st = lce__nice_step(lo, hi, n);
+    int k;
+    for (k = 0; k < 4 && floor(hi / st + 1e-9) - ceil(lo / st - 1e-9) < 1; k++) {
+        double f = st / pow(10.0, floor(log10(st) + 1e-9));
+        st *= f > 4.5 ? 0.4 : 0.5;
+    }
+    return st;
+}
+/* the next coarser nice step (1 -> 2 -> 5 -> 10) */
+static double lce__nice_up(double st)
+{
+    double f = st / pow(10.0, floor(log10(st) + 1e-9));
+    return st * (f < 1.5 ? 2 : f < 3.5 ? 2.5 : 2);
+}
+/* tick label of k*step with as many decimals as the step needs */
+static void lce__tick_label(char *buf, double v, double step)
+{
+    int dec = step >= 1 ? 0 : (int)ceil(-log10(step) - 1e-9);
+    if (fabs(v) < 1e-9 * step) v = 0;
+    if (dec > 9 || fabs(v) >= 1e6) sprintf(buf, "%.3g", v);
+    else sprintf(buf, "%.*f", dec, v);
+}
+/* range of integer tick indices for [lo, hi] */
+static void lce__tick_range(double lo, double hi, double step, long *k0, long *k1)
+{
+    if (!(fabs(lo / step) < 1e12 && fabs(hi / step) < 1e12)) { *k0 = 1; *k1 = 0; return; } /* no ticks */
+    *k0 = (long)ceil(lo / step - 1e-9);
+    *k1 = (long)floor(hi / step + 1e-9);
+    if (*k1 - *k0 > 100) *k1 = *k0 + 100;
+}
 
+/* palette index of value v: the nearest of the colour map's levels, or the NaN ink */
+static int lce__map_level(double v, double vmin, double vmax)
+{
+    double t = (v - vmin) / (vmax - vmin);
+    if (!lce__finite(v)) return LCE__INK_NAN;
+    if (!(t > 0)) t = 0;
+    if (t > 1) t = 1;
+    return (int)floor(t * (LCE__MAP_LEVELS - 1) + 0.5);
+}
+
+LCEDEF lce_result lce_png_write_map(const char *path, const lce_image_map_t *m)
+{
+    const int black = LCE__INK_BLACK, boxc = LCE__INK_BOX;
+    unsigned char pal[3 * LCE__INK_COUNT];
+    lce__img_t im;
+    double x0, x1, y0, y1, vmin, vmax, xs, ys, vs;
+    int s, ts, pad, tl, lh, PW, PH, left, top, bottom, right0, bw, cbh, colw, ybw = 0, vbw = 0;
+    int abox = 0, aw = 0, sq = 0, W, H, i, j, nxl, hasarrow;
+    long k, k0, k1;
+    char lab[64];
+    size_t npx;
+    lce_result r;
+    if (!m || !m->v || m->nx <= 0 || m->ny <= 0 || m->scale < 0) return LCE_ERR_ARGS;
+    s = m->scale;
+    if (s == 0) { s = (int)floor(600.0 / (m->nx > m->ny ? m->nx : m->ny) + 0.5); if (s < 1) s = 1; }
+    if ((double)m->nx * s * (double)m->ny * s > (double)(1 << 27)) return LCE_ERR_ARGS;
+    PW = m->nx * s; PH = m->ny * s;
+    x0 = m->x0; x1 = m->x1; y0 = m->y0; y1 = m->y1;
+    if (!(x1 != x0) || !lce__finite(x1 - x0)) { x0 = 0; x1 = m->nx; }
+    if (!(y1 != y0) || !lce__finite(y1 - y0)) { y0 = 0; y1 = m->ny; }
+    vmin = m->vmin; vmax = m->vmax;
+    if (!(vmax > vmin) || !lce__finite(vmax - vmin)) {
+        vmin = HUGE_VAL; vmax = -HUGE_VAL;
+        for (i = 0; i < m->nx * m->ny; i++)
+            if (lce__finite(m->v[i])) { vmin = m->v[i] < vmin ? m->v[i] : vmin; vmax = m->v[i] > vmax ? m->v[i] : vmax; }
+        if (!lce__finite(vmin)) { vmin = 0; vmax = 1; }
+        if (!(vmax > vmin)) { double d = vmin != 0 ? 0.05 * fabs(vmin) : 0.5; vmin -= d; vmax += d; }
+    }
+    hasarrow = (m->arrow[0] != 0 || m->arrow[1] != 0) && lce__finite(m->arrow[0]) && lce__finite(m->arrow[1]);
+    /* layout (pixels): text scale, margins from the widest labels */
+    ts = (PW > PH ? PW : PH) >= 400 ? 2 : 1;
+    pad = 8 * ts; tl = 4 * ts; lh = 9 * ts;
+    xs = lce__nice_ticks(fmin(x0, x1), fmax(x0, x1), PW >= 300 ? 6 : 4);
+    ys = lce__nice_ticks(fmin(y0, y1), fmax(y0, y1), PH >= 300 ? 6 : 4);
+    for (j = 0; j < 8; j++) { /* coarser x ticks until the widest label fits between two */
+        int wmax = 0;
+        lce__tick_range(fmin(x0, x1), fmax(x0, x1), xs, &k0, &k1);
+        for (k = k0; k <= k1; k++) { lce__tick_label(lab, k * xs, xs); i = lce__text_w(lab, ts); wmax = i > wmax ? i : wmax; }
+        if (xs / fabs(x1 - x0) * PW >= wmax + 12 * ts || k1 <= k0 + 1) break;
+        xs = lce__nice_up(xs);
+    }
+    while (ys / fabs(y1 - y0) * PH < 2.5 * lh && floor(fmax(y0, y1) / ys) - ceil(fmin(y0, y1) / ys) > 1)
+        ys = lce__nice_up(ys);
+    lce__tick_range(fmin(y0, y1), fmax(y0, y1), ys, &k0, &k1);
+    for (k = k0; k <= k1; k++) { lce__tick_label(lab, k * ys, ys); i = lce__text_w(lab, ts); ybw = i > ybw ? i : ybw; }
+    lce__tick_range(fmin(x0, x1), fmax(x0, x1), xs, &k0, &k1);
+    lce__tick_label(lab, (x1 > x0 ? k1 : k0) * xs, xs);
+    nxl = lce__text_w(lab, ts) / 2; /* the last x label may reach past the plot's right edge */
+    left = pad + (m->ylabel ? lh + pad : 0) + ybw + 2 * ts + tl;
+    top = pad + (m->title ? lh + pad : 0) + 4 * ts;
+    bottom = tl + 2 * ts + lh + (m->xlabel ? pad + lh : 0) + pad;
+    right0 = left + PW + (nxl + 2 * ts > 6 * ts + 6 ? nxl + 2 * ts : 6 * ts + 6); /* colour bar's left */
+    bw = 10 * ts + 4;
+    if (hasarrow) { /* the arrow's square: about a third of the plot's height, label line below */
+        sq = (int)(0.35 * PH);
+        sq = sq > 64 * ts ? 64 * ts : sq < 28 * ts ? 28 * ts : sq;
+        abox = sq + (m->arrow_label ? lh + pad / 2 : 0);
+    }
+    cbh = hasarrow ? PH - abox - 2 * pad : PH;
+    if (cbh < 6 * lh) cbh = 6 * lh;
+    i = cbh / (4 * lh); /* colour-bar ticks at least 4 text lines apart */
+    vs = lce__nice_ticks(vmin, vmax, i < 2 ? 2 : i > 6 ? 6 : i);
+    lce__tick_range(vmin, vmax, vs, &k0, &k1);
+    for (k = k0; k <= k1; k++) { lce__tick_label(lab, k * vs, vs); i = lce__text_w(lab, ts); vbw = i > vbw ? i : vbw; }
+    colw = bw + tl + 2 * ts + vbw + (m->vlabel ? pad + lh : 0);
+    if (hasarrow) {
+        aw = lce__text_w(m->arrow_label, ts) + 2 * pad;
+        aw = aw > colw ? aw : colw;
+        aw = aw > sq ? aw : sq;
+    }
+    W = right0 + (colw > aw ? colw : aw) + pad;
+    H = top + (PH > cbh + (hasarrow ? abox + 2 * pad : 0) ? PH : cbh + (hasarrow ? abox + 2 * pad : 0)) + bottom;
+    if (m->title && lce__text_w(m->title, ts) + 2 * pad > W) W = lce__text_w(m->title, ts) + 2 * pad;
+    npx = (size_t)W * (size_t)H;
+    im.w = W; im.h = H;
+    im.p = (unsigned char *)LCE_MALLOC(npx);
+    if (!im.p) return LCE_ERR_NOMEM;
+    memset(im.p, LCE__INK_WHITE, npx);
+    for (i = 0; i < LCE__MAP_LEVELS; i++) lce_colormap((double)i / (LCE__MAP_LEVELS - 1), pal + 3 * i);
+    memset(pal + 3 * LCE__INK_WHITE, 255, 3); memset(pal + 3 * LCE__INK_BLACK, 0, 3);
+    memset(pal + 3 * LCE__INK_NAN, 210, 3); memset(pal + 3 * LCE__INK_BOX, 120, 3);
+    /* the field, y up */
+    for (j = 0; j < PH; j++) {
+        const double *row = m->v + (size_t)(m->ny - 1 - j / s) * m->nx;
+        unsigned char *o = im.p + (size_t)(top + j) * W + left;
+        for (i = 0; i < PW; i++) o[i] = (unsigned char)lce__map_level(row[i / s], vmin, vmax);
+    }
+    /* frame and ticks (outside the data) */
+    {
+        int th = ts > 1 ? 2 : 1;
+        lce__img_rect(&im, left - th, top - th, PW + 2 * th, th, black);
+        lce__img_rect(&im, left - th, top + PH, PW + 2 * th, th, black);
+        lce__img_rect(&im, left - th, top, th, PH, black);
+        lce__img_rect(&im, left + PW, top, th, PH, black);
+        lce__tick_range(fmin(x0, x1), fmax(x0, x1), xs, &k0, &k1);
+        for (k = k0; k <= k1; k++) {
+            int px = left + (int)floor((k * xs - x0) / (x1 - x0) * PW + 0.5);
+            if (px > left + PW - 1) px = left + PW - 1;
+            lce__img_rect(&im, px - th / 2, top + PH, th, tl + th, black);
+            lce__tick_label(lab, k * xs, xs);
+            lce__img_text(&im, px - lce__text_w(lab, ts) / 2, top + PH + th + tl + 2 * ts, lab, ts, 0, black);
+        }
+        lce__tick_range(fmin(y0, y1), fmax(y0, y1), ys, &k0, &k1);
+        for (k = k0; k <= k1; k++) {
+            int py = top + PH - (int)floor((k * ys - y0) / (y1 - y0) * PH + 0.5);
+            if (py > top + PH - 1) py = top + PH - 1;
+            lce__img_rect(&im, left - th - tl, py - th / 2, tl + th, th, black);
+            lce__tick_label(lab, k * ys, ys);
+            lce__img_text(&im, left - th - tl - 2 * ts - lce__text_w(lab, ts), py - 7 * ts / 2, lab, ts, 0, black);
+        }
+        if (m->title) { /* centred over the plot, kept inside the image */
+            int tw = lce__text_w(m->title, ts), tx = left + PW / 2 - tw / 2;
+            if (tx + tw > W - pad) tx = W - pad - tw;
+            lce__img_text(&im, tx < pad ? pad : tx, pad, m->title, ts, 0, black);
+        }
+        if (m->xlabel)
+            lce__img_text(&im, left + PW / 2 - lce__text_w(m->xlabel, ts) / 2, top + PH + th + tl + 2 * ts + lh + pad,
+                          m->xlabel, ts, 0, black);
+        if (m->ylabel)
+            lce__img_text(&im, pad, top + PH / 2 + lce__text_w(m->ylabel, ts) / 2, m->ylabel, ts, 1, black);
+        /* colour bar: vmax at the top */
+        for (j = 0; j < cbh; j++)
+            lce__img_rect(&im, right0, top + j, bw, 1,
+                          (int)floor((LCE__MAP_LEVELS - 1) * (1.0 - (double)j / (cbh > 1 ? cbh - 1 : 1)) + 0.5));
+        lce__img_rect(&im, right0 - th, top - th, bw + 2 * th, th, black);
+        lce__img_rect(&im, right0 - th, top + cbh, bw + 2 * th, th, black);
+        lce__img_rect(&im, right0 - th, top, th, cbh, black);
+        lce__img_rect(&im, right0 + bw, top, th, cbh, black);
+        lce__tick_range(vmin, vmax, vs, &k0, &k1);
+        for (k = k0; k <= k1; k++) {
+            int py = top + cbh - 1 - (int)floor((k * vs - vmin) / (vmax - vmin) * (cbh - 1) + 0.5);
+            lce__img_rect(&im, right0 + bw + th, py - th / 2, tl, th, black);
+            lce__tick_label(lab, k * vs, vs);
+            lce__img_text(&im, right0 + bw + th + tl + 2 * ts, py - 7 * ts / 2, lab, ts, 0, black);
+        }
+        if (m->vlabel)
+            lce__img_text(&im, right0 + bw + th + tl + 2 * ts + vbw + pad, top + cbh / 2 + lce__text_w(m->vlabel, ts) / 2,
+                          m->vlabel, ts, 1, black);
+        if (hasarrow) { /* a box under the colour bar; the direction mapped through the axes' scales */
+            int bx = right0, by = top + cbh + 2 * pad, half = aw / 2;
+            double du = m->arrow[0] * PW / (x1 - x0), dv = -m->arrow[1] * PH / (y1 - y0), nd = sqrt(du * du + dv * dv);
+            double cx = bx + half, cy = by + 0.5 * sq, La = 0.5 * sq - 5 * ts, hx, hy;
+            int at = ts + 1;
+            lce__img_rect(&im, bx, by, aw, 1, boxc); lce__img_rect(&im, bx, by + abox - 1, aw, 1, boxc);
+            lce__img_rect(&im, bx, by, 1, abox, boxc); lce__img_rect(&im, bx + aw - 1, by, 1, abox, boxc);
+            if (nd > 0 && lce__finite(nd)) {
+                du /= nd; dv /= nd;
+                lce__img_line(&im, cx - La * du, cy - La * dv, cx + La * du, cy + La * dv, at, black);
+                hx = cx + La * du; hy = cy + La * dv;
+                /* head: two strokes at +-150 degrees from the direction */
+                lce__img_line(&im, hx, hy, hx + 0.35 * La * (-0.866 * du - 0.5 * dv), hy + 0.35 * La * (-0.866 * dv + 0.5 * du), at, black);
+                lce__img_line(&im, hx, hy, hx + 0.35 * La * (-0.866 * du + 0.5 * dv), hy + 0.35 * La * (-0.866 * dv - 0.5 * du), at, black);
+            }
+            if (m->arrow_label)
+                lce__img_text(&im, bx + half - lce__text_w(m->arrow_label, ts) / 2, by + sq, m->arrow_label, ts, 0, black);
+        }
+    }
+    r = lce__png_write(path, W, H, im.p, 1, pal, LCE__INK_COUNT);
+    LCE_FREE(im.p);
+    return r;
+}
+
+LCEDEF lce_result lce_png_write_field(const char *path, int w, int h, const double *v, double vmin,
+                                      double vmax, int scale)
+{
+    lce_image_map_t m;
+    double *flip;
+    lce_result r;
+    int j;
+    if (w <= 0 || h <= 0 || !v) return LCE_ERR_ARGS;
+    flip = (double *)LCE_MALLOC(sizeof(double) * (size_t)w * (size_t)h);
+    if (!flip) return LCE_ERR_NOMEM;
+    for (j = 0; j < h; j++) memcpy(flip + (size_t)j * w, v + (size_t)(h - 1 - j) * w, sizeof(double) * (size_t)w);
+    memset(&m, 0, sizeof m);
+    m.v = flip; m.nx = w; m.ny = h; m.vmin = vmin; m.vmax = vmax; m.scale = scale < 1 ? 1 : scale;
+    r = lce_png_write_map(path, &m);
+    LCE_FREE(flip);
+    return r;
+}
+
+/* ---- SVG ---- */
 static void lce__svg_text(FILE *fp, const char *s)
 {
     for (; s && *s; s++) {
         if (*s == '<') fputs("&lt;", fp);
         else if (*s == '>') fputs("&gt;", fp);
         else if (*s == '&') fputs("&amp;", fp);
+        else if (*s == '"') fputs("&quot;", fp);
         else fputc(*s, fp);
     }
+}
+
+typedef struct lce__svg_frame { double x0, x1, y0, y1, sx, sy; int L, T, W, H, R, B; } lce__svg_frame_t;
+#define LCE__SVG_PX(f, x) ((f)->L + ((x) - (f)->x0) * (f)->sx)
+#define LCE__SVG_PY(f, y) ((f)->H - (f)->B - ((y) - (f)->y0) * (f)->sy)
+
+static void lce__svg_frame_set(lce__svg_frame_t *f)
+{
+    f->sx = (f->W - f->L - f->R) / (f->x1 - f->x0);
+    f->sy = (f->H - f->T - f->B) / (f->y1 - f->y0);
+}
+
+/* how many curve points or line samples (every <= 2 px) fall in the box [bx0,bx1] x [by0,by1] */
+static long lce__svg_hits(const lce_svg_plot_t *pl, const lce__svg_frame_t *f, double bx0, double by0,
+                          double bx1, double by1)
+{
+    long hits = 0;
+    int s, i;
+    for (s = 0; s < pl->nseries; s++) {
+        const lce_svg_series_t *se = &pl->series[s];
+        double px = 0, py = 0;
+        int have = 0;
+        for (i = 0; i < se->n; i++) {
+            double qx, qy;
+            if (!lce__finite(se->x[i]) || !lce__finite(se->y[i])) { have = 0; continue; }
+            qx = LCE__SVG_PX(f, se->x[i]); qy = LCE__SVG_PY(f, se->y[i]);
+            if (qx >= bx0 - 4 && qx <= bx1 + 4 && qy >= by0 - 4 && qy <= by1 + 4) hits++;
+            if (have && se->style != 1) {
+                double len = sqrt((qx - px) * (qx - px) + (qy - py) * (qy - py));
+                int k, ns = len > 2 ? (int)ceil(len / 2) : 1;
+                if (ns > 4000) ns = 4000;
+                if (!(fmax(px, qx) < bx0 - 2 || fmin(px, qx) > bx1 + 2 || fmax(py, qy) < by0 - 2 || fmin(py, qy) > by1 + 2))
+                    for (k = 1; k < ns; k++) {
+                        double t = (double)k / ns, x = px + t * (qx - px), y = py + t * (qy - py);
+                        if (x >= bx0 - 2 && x <= bx1 + 2 && y >= by0 - 2 && y <= by1 + 2) hits++;
+                    }
+            }
+            px = qx; py = qy; have = 1;
+        }
+    }
+    return hits;
 }
 
 LCEDEF lce_result lce_svg_plot_write(const char *path, const lce_svg_plot_t *pl)
 {
     static const char *pal[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf", "#7f7f7f"};
-    double x0 = HUGE_VAL, x1 = -HUGE_VAL, y0 = HUGE_VAL, y1 = -HUGE_VAL, sx, sy, t, dx, dy;
-    int W = pl->width > 0 ? pl->width : 640, H = pl->height > 0 ? pl->height : 420;
-    int L = 78, R = 20, T = 36, B = 54, s, i, ok;
+    lce__svg_frame_t fr, *f = &fr;
+    double x0 = HUGE_VAL, x1 = -HUGE_VAL, y0 = HUGE_VAL, y1 = -HUGE_VAL, dx, dy, lx = 0, ly = 0;
+    int s, i, nent = 0, maxc = 0, lw = 0, lhh = 0, outside = 0;
+    long k, k0, k1;
+    lce__file_t file;
     FILE *fp;
-    for (s = 0; s < pl->nseries; s++)
+    lce_result r;
+    if (!pl || pl->nseries < 0 || pl->nbands < 0 || (pl->nseries && !pl->series) || (pl->nbands && !pl->bands))
+        return LCE_ERR_ARGS;
+    for (s = 0; s < pl->nseries; s++) {
+        if (pl->series[s].n > 0 && (!pl->series[s].x || !pl->series[s].y)) return LCE_ERR_ARGS;
         for (i = 0; i < pl->series[s].n; i++) {
             double x = pl->series[s].x[i], y = pl->series[s].y[i];
             if (!lce__finite(x) || !lce__finite(y)) continue;
             x0 = x < x0 ? x : x0; x1 = x > x1 ? x : x1;
             y0 = y < y0 ? y : y0; y1 = y > y1 ? y : y1;
         }
+    }
     if (!(x1 >= x0)) { x0 = 0; x1 = 1; }
     if (!(y1 >= y0)) { y0 = 0; y1 = 1; }
     if (pl->y_zero_line) { y0 = y0 > 0 ? 0 : y0; y1 = y1 < 0 ? 0 : y1; }
     if (x1 == x0) { x0 -= 0.5; x1 += 0.5; }
     if (y1 == y0) { double d = fabs(y0) > 0 ? 0.1 * fabs(y0) : 0.5; y0 -= d; y1 += d; }
-    dx = lce__nice_step(x0, x1, 6); dy = lce__nice_step(y0, y1, 6);
-    { double m = 0.04 * (y1 - y0); y0 -= m; y1 += m; }
-    sx = (W - L - R) / (x1 - x0); sy = (H - T - B) / (y1 - y0);
-#define LCE__PX(x) (L + ((x) - x0) * sx)
-#define LCE__PY(y) (H - B - ((y) - y0) * sy)
-    fp = fopen(path, "w");
-    if (!fp) return LCE_ERR_IO;
-    fprintf(fp, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" font-family=\"sans-serif\" font-size=\"12\">\n", W, H);
+    dx = lce__nice_ticks(x0, x1, 6); dy = lce__nice_ticks(y0, y1, 6);
+    { double mg = 0.04 * (y1 - y0); y0 -= mg; y1 += mg; }
+    f->x0 = x0; f->x1 = x1; f->y0 = y0; f->y1 = y1;
+    f->W = pl->width > 0 ? pl->width : 640; f->H = pl->height > 0 ? pl->height : 420;
+    f->L = 78; f->R = 20; f->T = 36; f->B = 54;
+    lce__svg_frame_set(f);
+    /* legend entries: labelled series, then each distinct (label, colour) of the bands */
+    for (s = 0; s < pl->nseries; s++)
+        if (pl->series[s].label) { nent++; i = (int)strlen(pl->series[s].label); maxc = i > maxc ? i : maxc; }
+    for (i = 0; i < pl->nbands; i++) {
+        const lce_svg_band_t *b = &pl->bands[i];
+        int j, dup = 0;
+        if (!b->label) continue;
+        for (j = 0; j < i && !dup; j++)
+            dup = pl->bands[j].label && !strcmp(pl->bands[j].label, b->label) &&
+                  !strcmp(pl->bands[j].color ? pl->bands[j].color : "", b->color ? b->color : "");
+        if (dup) continue;
+        nent++; j = (int)strlen(b->label); maxc = j > maxc ? j : maxc;
+    }
+    if (pl->legend < 0) nent = 0;
+    if (nent) {
+        lw = 40 + 7 * maxc; lhh = 10 + 16 * nent;
+        outside = pl->legend == 1;
+        if (!outside) { /* first free inside corner, else outside */
+            int c, found = 0;
+            for (c = 0; c < 4 && !found; c++) {
+                double bx = (c == 0 || c == 2) ? f->W - f->R - 8 - lw : f->L + 8;
+                double by = c < 2 ? f->T + 8 : f->H - f->B - 8 - lhh;
+                if (lce__svg_hits(pl, f, bx, by, bx + lw, by + lhh) == 0) { found = 1; lx = bx; ly = by; }
+            }
+            outside = !found;
+        }
+        if (outside) {
+            f->R = 20 + lw + 12;
+            if (f->W - f->L - f->R < 120) f->W = f->L + f->R + 120;
+            lce__svg_frame_set(f);
+            lx = f->W - f->R + 12; ly = f->T;
+        }
+    }
+    r = lce__file_begin(&file, path, "w");
+    if (r != LCE_OK) return r;
+    fp = file.fp;
+    fprintf(fp, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" font-family=\"sans-serif\" font-size=\"12\">\n", f->W, f->H);
     fprintf(fp, "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n");
     for (i = 0; i < pl->nbands; i++) {
         double a = pl->bands[i].x0 < x0 ? x0 : pl->bands[i].x0, b = pl->bands[i].x1 > x1 ? x1 : pl->bands[i].x1;
-        if (b <= a) continue;
+        if (!(b > a)) continue;
         fprintf(fp, "<rect x=\"%.2f\" y=\"%d\" width=\"%.2f\" height=\"%d\" fill=\"%s\" fill-opacity=\"0.25\"/>\n",
-                LCE__PX(a), T, (b - a) * sx, H - T - B, pl->bands[i].color ? pl->bands[i].color : "#cccccc");
+                LCE__SVG_PX(f, a), f->T, (b - a) * f->sx, f->H - f->T - f->B, pl->bands[i].color ? pl->bands[i].color : "#cccccc");
     }
-    fprintf(fp, "<rect x=\"%d\" y=\"%d\" width=\"%d\" height=\"%d\" fill=\"none\" stroke=\"black\"/>\n", L, T, W - L - R, H - T - B);
-    for (t = ceil(x0 / dx) * dx; t <= x1 + 1e-9 * dx; t += dx) {
-        double tt = fabs(t) < 1e-12 * dx ? 0.0 : t;
-        fprintf(fp, "<line x1=\"%.2f\" y1=\"%d\" x2=\"%.2f\" y2=\"%d\" stroke=\"black\"/>", LCE__PX(tt), H - B, LCE__PX(tt), H - B + 5);
-        fprintf(fp, "<text x=\"%.2f\" y=\"%d\" text-anchor=\"middle\">%g</text>\n", LCE__PX(tt), H - B + 18, tt);
+    fprintf(fp, "<rect x=\"%d\" y=\"%d\" width=\"%d\" height=\"%d\" fill=\"none\" stroke=\"black\"/>\n", f->L, f->T, f->W - f->L - f->R, f->H - f->T - f->B);
+    lce__tick_range(x0, x1, dx, &k0, &k1);
+    for (k = k0; k <= k1; k++) {
+        char lab[64];
+        lce__tick_label(lab, k * dx, dx);
+        fprintf(fp, "<line x1=\"%.2f\" y1=\"%d\" x2=\"%.2f\" y2=\"%d\" stroke=\"black\"/>", LCE__SVG_PX(f, k * dx), f->H - f->B, LCE__SVG_PX(f, k * dx), f->H - f->B + 5);
+        fprintf(fp, "<text x=\"%.2f\" y=\"%d\" text-anchor=\"middle\">%s</text>\n", LCE__SVG_PX(f, k * dx), f->H - f->B + 18, lab);
     }
-    for (t = ceil(y0 / dy) * dy; t <= y1 + 1e-9 * dy; t += dy) {
-        double tt = fabs(t) < 1e-12 * dy ? 0.0 : t;
-        fprintf(fp, "<line x1=\"%d\" y1=\"%.2f\" x2=\"%d\" y2=\"%.2f\" stroke=\"black\"/>", L - 5, LCE__PY(tt), L, LCE__PY(tt));
-        fprintf(fp, "<text x=\"%d\" y=\"%.2f\" text-anchor=\"end\">%g</text>\n", L - 8, LCE__PY(tt) + 4, tt);
+    lce__tick_range(y0, y1, dy, &k0, &k1);
+    for (k = k0; k <= k1; k++) {
+        char lab[64];
+        lce__tick_label(lab, k * dy, dy);
+        fprintf(fp, "<line x1=\"%d\" y1=\"%.2f\" x2=\"%d\" y2=\"%.2f\" stroke=\"black\"/>", f->L - 5, LCE__SVG_PY(f, k * dy), f->L, LCE__SVG_PY(f, k * dy));
+        fprintf(fp, "<text x=\"%d\" y=\"%.2f\" text-anchor=\"end\">%s</text>\n", f->L - 8, LCE__SVG_PY(f, k * dy) + 4, lab);
     }
     if (pl->y_zero_line && y0 < 0 && y1 > 0)
-        fprintf(fp, "<line x1=\"%d\" y1=\"%.2f\" x2=\"%d\" y2=\"%.2f\" stroke=\"#888\" stroke-dasharray=\"4,3\"/>\n", L, LCE__PY(0.0), W - R, LCE__PY(0.0));
+        fprintf(fp, "<line x1=\"%d\" y1=\"%.2f\" x2=\"%d\" y2=\"%.2f\" stroke=\"#888\" stroke-dasharray=\"4,3\"/>\n", f->L, LCE__SVG_PY(f, 0.0), f->W - f->R, LCE__SVG_PY(f, 0.0));
     for (s = 0; s < pl->nseries; s++) {
         const lce_svg_series_t *se = &pl->series[s];
         const char *col = se->color ? se->color : pal[s % 8];
@@ -7502,7 +8425,7 @@ LCEDEF lce_result lce_svg_plot_write(const char *path, const lce_svg_plot_t *pl)
             fprintf(fp, "<path fill=\"none\" stroke=\"%s\" stroke-width=\"1.8\" d=\"", col);
             for (i = 0; i < se->n; i++) {
                 if (!lce__finite(se->x[i]) || !lce__finite(se->y[i])) { pen = 0; continue; }
-                fprintf(fp, "%c%.2f %.2f ", pen ? 'L' : 'M', LCE__PX(se->x[i]), LCE__PY(se->y[i]));
+                fprintf(fp, "%c%.2f %.2f ", pen ? 'L' : 'M', LCE__SVG_PX(f, se->x[i]), LCE__SVG_PY(f, se->y[i]));
                 pen = 1;
             }
             fprintf(fp, "\"/>\n");
@@ -7510,25 +8433,50 @@ LCEDEF lce_result lce_svg_plot_write(const char *path, const lce_svg_plot_t *pl)
         if (se->style >= 1)
             for (i = 0; i < se->n; i++)
                 if (lce__finite(se->x[i]) && lce__finite(se->y[i]))
-                    fprintf(fp, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"2.5\" fill=\"%s\"/>\n", LCE__PX(se->x[i]), LCE__PY(se->y[i]), col);
-        if (se->label) {
-            int ly = T + 16 + 16 * s;
-            fprintf(fp, "<line x1=\"%d\" y1=\"%d\" x2=\"%d\" y2=\"%d\" stroke=\"%s\" stroke-width=\"2\"/>", W - R - 150, ly - 4, W - R - 130, ly - 4, col);
-            fprintf(fp, "<text x=\"%d\" y=\"%d\">", W - R - 125, ly);
+                    fprintf(fp, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"2.5\" fill=\"%s\"/>\n", LCE__SVG_PX(f, se->x[i]), LCE__SVG_PY(f, se->y[i]), col);
+    }
+    if (nent) { /* the legend, keys in each entry's own style */
+        int row = 0;
+        fprintf(fp, "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"white\" fill-opacity=\"0.9\" stroke=\"#999\"/>\n", lx, ly, lw, lhh);
+        for (s = 0; s < pl->nseries; s++) {
+            const lce_svg_series_t *se = &pl->series[s];
+            const char *col = se->color ? se->color : pal[s % 8];
+            double ty = ly + 5 + 16 * row + 12;
+            if (!se->label) continue;
+            if (se->style != 1)
+                fprintf(fp, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"1.8\"/>", lx + 8, ty - 4, lx + 30, ty - 4, col);
+            if (se->style >= 1)
+                fprintf(fp, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"/>", lx + 19, ty - 4, col);
+            fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\">", lx + 36, ty);
             lce__svg_text(fp, se->label);
             fprintf(fp, "</text>\n");
+            row++;
+        }
+        for (i = 0; i < pl->nbands; i++) {
+            const lce_svg_band_t *b = &pl->bands[i];
+            double ty = ly + 5 + 16 * row + 12;
+            int j, dup = 0;
+            if (!b->label) continue;
+            for (j = 0; j < i && !dup; j++)
+                dup = pl->bands[j].label && !strcmp(pl->bands[j].label, b->label) &&
+                      !strcmp(pl->bands[j].color ? pl->bands[j].color : "", b->color ? b->color : "");
+            if (dup) continue;
+            fprintf(fp, "<rect x=\"%.1f\" y=\"%.1f\" width=\"22\" height=\"10\" fill=\"%s\" fill-opacity=\"0.25\" stroke=\"#999\"/>",
+                    lx + 8, ty - 9, b->color ? b->color : "#cccccc");
+            fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\">", lx + 36, ty);
+            lce__svg_text(fp, b->label);
+            fprintf(fp, "</text>\n");
+            row++;
         }
     }
-    if (pl->title) { fprintf(fp, "<text x=\"%d\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">", W / 2); lce__svg_text(fp, pl->title); fprintf(fp, "</text>\n"); }
-    if (pl->xlabel) { fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">", L + (W - L - R) / 2, H - 14); lce__svg_text(fp, pl->xlabel); fprintf(fp, "</text>\n"); }
-    if (pl->ylabel) { fprintf(fp, "<text transform=\"translate(18,%d) rotate(-90)\" text-anchor=\"middle\">", T + (H - T - B) / 2); lce__svg_text(fp, pl->ylabel); fprintf(fp, "</text>\n"); }
+    if (pl->title) { fprintf(fp, "<text x=\"%d\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">", f->W / 2); lce__svg_text(fp, pl->title); fprintf(fp, "</text>\n"); }
+    if (pl->xlabel) { fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">", f->L + (f->W - f->L - f->R) / 2, f->H - 14); lce__svg_text(fp, pl->xlabel); fprintf(fp, "</text>\n"); }
+    if (pl->ylabel) { fprintf(fp, "<text transform=\"translate(18,%d) rotate(-90)\" text-anchor=\"middle\">", f->T + (f->H - f->T - f->B) / 2); lce__svg_text(fp, pl->ylabel); fprintf(fp, "</text>\n"); }
     fprintf(fp, "</svg>\n");
-#undef LCE__PX
-#undef LCE__PY
-    ok = !ferror(fp);
-    ok = (fclose(fp) == 0) && ok;
-    return ok ? LCE_OK : LCE_ERR_IO;
+    return lce__file_commit(&file);
 }
+#undef LCE__SVG_PX
+#undef LCE__SVG_PY
 
 #endif /* LCE__IMPLEMENTATION_DONE */
 #endif /* LCE_IMPLEMENTATION */

@@ -58,7 +58,7 @@ int main(void)
         lce_svg_series_t s[3] = {{x, wi, N, "ideal W_I", NULL, 0}, {x, wni, N, "non-ideal W_NI", NULL, 0},
                                  {x, wnh, N, "rubber W_NH(F Ls^-1)", NULL, 0}};
         lce_svg_plot_t p = {"Stretch perpendicular to n0 (ls = 2, alpha = 0.05), thickness free",
-                            "stretch from the nematic state", "energy density / mu", 0, 0, s, 3, NULL, 0, 0};
+                            "stretch from the nematic state", "energy density / mu", 0, 0, s, 3, NULL, 0, 0, 0};
         if (lce_svg_plot_write("energy_curves.svg", &p) != LCE_OK) { fprintf(stderr, "cannot write svg\n"); return 1; }
     }
     printf("energy_curves: W at stretch 1: ideal %.6f, NI %.6f (both 3/2 in the ground state)\n", wi[0], wni[0]);

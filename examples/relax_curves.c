@@ -38,6 +38,7 @@ static int run(const lce_table_t *t, int kind, const char *dir)
     char path_csv[512], path_e[512], path_s[512];
     lce_svg_band_t bands[NPT];
     const char *bandcol[3] = {"#bbbbbb", "#4a7bd0", "#d04a4a"};
+    const char *bandlab[3] = {"no microstructure", "rank-1 laminate", "rank-2 laminate"};
     FILE *f;
     for (i = 0; i < NPT; i++) {
         double L[9], dL[9], P[9], W;
@@ -61,6 +62,7 @@ static int run(const lce_table_t *t, int kind, const char *dir)
         bands[nb].x0 = i == 0 ? c.x[0] : 0.5 * (c.x[i - 1] + c.x[i]);
         bands[nb].x1 = j == NPT - 1 ? c.x[j] : 0.5 * (c.x[j] + c.x[j + 1]);
         bands[nb].color = bandcol[c.order[i]];
+        bands[nb].label = bandlab[c.order[i]];
         nb++;
         i = j + 1;
     }
