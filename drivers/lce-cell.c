@@ -1079,10 +1079,16 @@ static int cell_onset_collect(const cell_state *S, const cell_job *J)
         if (!rc && lce_svg_plot_write(path, &pl) != LCE_OK) { fprintf(stderr, "lce-cell: cannot write %s\n", path); rc = CELL_EFAIL; }
     }
     if (!rc) {
-        printf("onset: %s (%d stages, %d cooling)\n", csv, sm.ns, kmax + 1);
-        if (fon >= 0) printf("onset on cooling: f = %.4f (amplitude/t crosses %g, linear interpolation)\n", fon, th);
-        else printf("onset on cooling: none (amplitude/t stays <= %g)\n", th);
-        printf("largest |amplitude cooling - heating| / t: %.4g (at f = %.4f)%s\n", dmax, fdmax, sm.converged ? "" : "; some stages NOT converged");
+        cell_buf r = {NULL, 0, 0, 0};
+        cell_bprintf(&r, "onset: %s (%d stages, %d cooling)\n", csv, sm.ns, kmax + 1);
+        if (fon >= 0) cell_bprintf(&r, "onset on cooling: f = %.6f (amplitude/t crosses %g, linear interpolation)\n", fon, th);
+        else cell_bprintf(&r, "onset on cooling: none (amplitude/t stays <= %g)\n", th);
+        cell_bprintf(&r, "largest |amplitude cooling - heating| / t: %.6g (at f = %.6f)%s\n", dmax, fdmax,
+                     sm.converged ? "" : "; some stages NOT converged");
+        snprintf(path, sizeof path, "%s_onset_report.txt", S->P->prefix);
+        if (r.bad || cell_write_if_changed(path, r.s)) { fprintf(stderr, "lce-cell: cannot write %s\n", path); rc = CELL_EFAIL; }
+        else fputs(r.s, stdout);
+        free(r.s);
     }
     free(x); free(b.s);
     cell_summary_free(&sm);
