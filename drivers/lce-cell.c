@@ -829,11 +829,18 @@ static int cell_material(lce_material_t *m, lce_table_t **tab, const cell_base *
     return CELL_OK;
 }
 
+static int last_done(const cell_state *S)
+{
+    int w, l = -1;
+    for (w = 0; w < S->nwin; w++) if (S->win[w].done) l = w;
+    return l;
+}
+
 static int cell_write_landscape(const cell_state *S)
 {
     const cell_window *W;
     char path[CELL_PATH + 32];
-    double t = S->B->t, d = S->d, xs[3][3], ys[3][3], fx[3][41], fy[3][41], ox[1], oy[1];
+    double eref, t = S->B->t, d = S->d, xs[3][3], ys[3][3], fx[3][41], fy[3][41], ox[1], oy[1];
     char lab[6][64];
     lce_svg_series_t ser[7];
     lce_svg_plot_t pl;
@@ -857,8 +864,21 @@ static int cell_write_landscape(const cell_state *S)
             cell_bprintf(&b, "%d,%d,%d,%.8f,%.8f,%d,%d,%d,%.12e,%.6f,%d,%.12e\n", w, p, q, J.Lx / t, J.Ly / t, J.nx, J.ny, J.nz,
                          W->E[k], W->amp[k], W->conv[k], cell_quad_eval(W->c, k % 3 - 1, k / 3 - 1));
         }
-        cell_bprintf(&b, "# window %d fit c = %.10e %.10e %.10e %.10e %.10e %.10e; %s\n", w, W->c[0], W->c[1], W->c[2], W->c[3],
-                     W->c[4], W->c[5], W->decision == 0 ? "minimum inside" : "minimum outside: moved");
+        {
+            double r2 = 0, sp = 0, mn = W->E[0], mx = W->E[0];
+            int nc = 0;
+            for (k = 0; k < 9; k++) {
+                double e = W->E[k] - cell_quad_eval(W->c, k % 3 - 1, k / 3 - 1);
+                r2 += e * e; nc += !W->conv[k];
+                mn = W->E[k] < mn ? W->E[k] : mn; mx = W->E[k] > mx ? W->E[k] : mx;
+            }
+            sp = mx - mn;
+            cell_bprintf(&b, "# window %d fit c = %.10e %.10e %.10e %.10e %.10e %.10e; rms residual %.3e (spread of E %.3e); "
+                             "%d of 9 runs not converged; %s\n", w, W->c[0], W->c[1], W->c[2], W->c[3], W->c[4], W->c[5],
+                         sqrt(r2 / 9), sp, nc, W->decision == 0 ? "minimum inside" : "minimum outside: moved");
+            if (nc && !S->P->quiet && w == last_done(S))
+                fprintf(stderr, "lce-cell: note: window %d: %d of 9 runs did not converge (their summaries say not-converged)\n", w, nc);
+        }
     }
     if (S->converged)
         cell_bprintf(&b, "# optimum a1/t = %.6f, a2/t = %.6f, fitted energy density %.12e\n", S->a1s / t, S->a2s / t, S->Es);
@@ -868,25 +888,28 @@ static int cell_write_landscape(const cell_state *S)
     if (last < 0) return rc;
     /* SVG: E/V against Lx/t for the three Ly of the last window, its fitted curves, the optimum */
     W = &S->win[last];
+    eref = W->E[0];
+    for (k = 1; k < 9; k++) eref = W->E[k] < eref ? W->E[k] : eref;
+    if (S->converged) eref = S->Es;
     memset(ser, 0, sizeof ser);
     for (j = 0; j < 3; j++) {
-        for (i = 0; i < 3; i++) { xs[j][i] = (S->a1 + (W->pc + i - 1) * d) / t; ys[j][i] = W->E[3 * j + i]; }
+        for (i = 0; i < 3; i++) { xs[j][i] = (S->a1 + (W->pc + i - 1) * d) / t; ys[j][i] = W->E[3 * j + i] - eref; }
         for (i = 0; i < 41; i++) {
             double u = -1.25 + 2.5 * i / 40.0;
-            fx[j][i] = (S->a1 + (W->pc + u) * d) / t; fy[j][i] = cell_quad_eval(W->c, u, j - 1);
+            fx[j][i] = (S->a1 + (W->pc + u) * d) / t; fy[j][i] = cell_quad_eval(W->c, u, j - 1) - eref;
         }
         snprintf(lab[j], sizeof lab[j], "Ly/t = %.3f", (S->a2 + (W->qc + j - 1) * d) / t);
         ser[ns].x = xs[j]; ser[ns].y = ys[j]; ser[ns].n = 3; ser[ns].style = 1; ser[ns].color = col[j]; ser[ns].label = lab[j]; ns++;
         ser[ns].x = fx[j]; ser[ns].y = fy[j]; ser[ns].n = 41; ser[ns].style = 0; ser[ns].color = col[j]; ns++;
     }
     if (S->converged) {
-        ox[0] = S->a1s / t; oy[0] = S->Es;
+        ox[0] = S->a1s / t; oy[0] = 0;
         snprintf(lab[3], sizeof lab[3], "optimum (%.3f, %.3f)", S->a1s / t, S->a2s / t);
         ser[ns].x = ox; ser[ns].y = oy; ser[ns].n = 1; ser[ns].style = 1; ser[ns].color = "black"; ser[ns].label = lab[3]; ns++;
     }
     memset(&pl, 0, sizeof pl);
-    snprintf(title, sizeof title, "energy landscape of the unit cell (window %d; lines: quadratic fit)", last);
-    pl.title = title; pl.xlabel = "Lx / t"; pl.ylabel = "energy per reference volume / mu";
+    snprintf(title, sizeof title, "unit-cell energy landscape, window %d (lines: quadratic fit); E_ref = %.10g", last, eref);
+    pl.title = title; pl.xlabel = "Lx / t"; pl.ylabel = "E/V - E_ref (energy per reference volume)";
     pl.series = ser; pl.nseries = ns;
     snprintf(path, sizeof path, "%s_landscape.svg", S->P->prefix);
     if (lce_svg_plot_write(path, &pl) != LCE_OK) { fprintf(stderr, "lce-cell: cannot write %s\n", path); rc = CELL_EFAIL; }
