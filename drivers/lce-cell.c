@@ -15,7 +15,7 @@
    mesh-convergence tolerance. Every window lies on the grid of step d t through (a1, a2), so windows
    share runs. The state is a pure function of the finished runs on disk: rerunning any mode resumes.
 
-   Onset (--onset): the optimum cell (or -a/-b as the cell size) cooled f 0 -> 1 and heated back
+   Onset (--onset): the optimum cell (or --lx/--ly) cooled f 0 -> 1 and heated back
    (ramp = f, unload = 1) in one scene <prefix>_onset.scene; --collect writes f, direction,
    amplitude/t and E/E0 (E0: the flat base state I + gamma z(x)z with a free top, lce_stab_base_state).
 
@@ -50,6 +50,7 @@ typedef struct cell_params {
     int mode;                    /* 1 plan, 2 run, 3 collect */
     int onset;                   /* 1: the onset scene instead of the search */
     double a1, a2;               /* estimate [length], 0 = not given */
+    double lx, ly;               /* onset: the cell [length], 0 = the search's optimum */
     const char *from_summary, *from_height;
     const char *prefix;
     const char *fem;             /* lce-fem binary */
@@ -75,6 +76,8 @@ static const cell_opt cell_opts[] = {
     {"--onset", NULL, "", "the onset-in-f scene of the optimum cell (with --plan/--run/--collect)"},
     {"-a", "A1", "(estimate)", "period along x [length, the scene's units]"},
     {"-b", "A2", "(estimate)", "period along y [length]"},
+    {"--lx", "LX", "(optimum)", "onset: the cell's Lx [length] (default: the search's optimum a1*)"},
+    {"--ly", "LY", "(optimum)", "onset: the cell's Ly [length] (default: the search's optimum a2*)"},
     {"--from-summary", "FILE", "(none)", "estimate a1, a2 from a large run's <out>_summary.txt (its wave vectors)"},
     {"--from-height", "FILE", "(none)", "estimate a1, a2 from a large run's <out>_height.csv (its two strongest Fourier modes)"},
     {"--prefix", "P", "out/cell", "prefix of every file written (scenes, runs, landscape, rows)"},
@@ -158,6 +161,8 @@ static int cell_parse_args(cell_params *P, int argc, char **argv)
         else if (!strcmp(a, "-q")) P->quiet = 1;
         else if (!strcmp(a, "-a")) { CELL_NUM(1e-12, 1e12, P->a1); }
         else if (!strcmp(a, "-b")) { CELL_NUM(1e-12, 1e12, P->a2); }
+        else if (!strcmp(a, "--lx")) { CELL_NUM(1e-12, 1e12, P->lx); }
+        else if (!strcmp(a, "--ly")) { CELL_NUM(1e-12, 1e12, P->ly); }
         else if (!strcmp(a, "--from-summary")) P->from_summary = v;
         else if (!strcmp(a, "--from-height")) P->from_height = v;
         else if (!strcmp(a, "--prefix")) P->prefix = v;
@@ -180,7 +185,9 @@ static int cell_parse_args(cell_params *P, int argc, char **argv)
     if ((P->a1 > 0) + (P->from_summary != NULL) + (P->from_height != NULL) > 1) {
         fprintf(stderr, "lce-cell: give one estimate: -a/-b, --from-summary or --from-height\n"); return CELL_EUSAGE;
     }
-    if (!P->onset && !(P->a1 > 0) && !P->from_summary && !P->from_height) {
+    if ((P->lx > 0) != (P->ly > 0)) { fprintf(stderr, "lce-cell: give both --lx and --ly\n"); return CELL_EUSAGE; }
+    if ((P->lx > 0) && !P->onset) { fprintf(stderr, "lce-cell: --lx/--ly are for --onset\n"); return CELL_EUSAGE; }
+    if (!(P->lx > 0) && !(P->a1 > 0) && !P->from_summary && !P->from_height) {
         fprintf(stderr, "lce-cell: the search needs an estimate: -a A1 -b A2, --from-summary or --from-height\n"); return CELL_EUSAGE;
     }
     if (strlen(P->prefix) > 900) { fprintf(stderr, "lce-cell: --prefix too long\n"); return CELL_EUSAGE; }
@@ -1126,10 +1133,10 @@ static int cell_onset(cell_state *S)
     const char *extra[2 * 7];
     int rc, st;
     cell_summary sm;
-    if (P->a1 > 0 && !P->from_summary && !P->from_height) { S->a1s = P->a1; S->a2s = P->a2; }
+    if (P->lx > 0) { S->a1s = P->lx; S->a2s = P->ly; }
     else {
         if ((rc = cell_state_build(S))) return rc;
-        if (!S->converged) { fprintf(stderr, "lce-cell: --onset: the search has no optimum yet (run the search, or give the cell as -a/-b)\n"); return CELL_EINPUT; }
+        if (!S->converged) { fprintf(stderr, "lce-cell: --onset: the search has no optimum yet (run the search, or give the cell as --lx/--ly)\n"); return CELL_EINPUT; }
     }
     cell_job_make(&J, S, "onset", S->a1s, S->a2s, P->fine);
     snprintf(from, sizeof from, "%.10g", P->f_from);

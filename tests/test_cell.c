@@ -235,17 +235,14 @@ static void test_search(void)
     CHECK(rc == 0);
     CHECK(count_lines("cells.csv") == 2);
     CHECK(count_lines("o/runs.log") == n2);
-    /* a stale summary (another mesh) is refused */
-    put("o/c_x+0_y+0_summary.txt", "mesh: 0.1 x 0.1 x 0.05, 3 x 3 x 5 nodes\nenergy per reference volume: 1\nstages: 1\n", 0);
-    rc = run_cell("--collect", "-q", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base, (char *)NULL);
-    CHECK(rc == 1);
     /* onset: scene of the optimum, then its collection (onset between 0.96 and 0.97, no hysteresis) */
     rc = run_cell("--onset", "--run", "-q", "--f-from", "0.9", "--f-step", "0.01", "--prefix", prefix, "--fem", fem,
-                  "-a", "0.0925", "-b", "0.1535", base, (char *)NULL);
+                  "-a", "0.075", "-b", "0.156", base, (char *)NULL);
     CHECK(rc == 0);
     {
         char *sc = cell_read_text(path_in("o/c_onset.scene"), NULL), *csv = cell_read_text(path_in("o/c_onset_f.csv"), NULL);
         char *rep = cell_read_text(path_in("o/c_onset_report.txt"), NULL);
+        CHECK(sc && strstr(sc, "Lx = 0.0925\n") && strstr(sc, "Ly = 0.1535\n")); /* the search's optimum */
         CHECK(sc && strstr(sc, "ramp = f\n") && strstr(sc, "unload = 1\n") && strstr(sc, "unload_to = 0.9\n"));
         CHECK(csv && !strncmp(csv, "f,direction,amplitude_over_t,E_over_E0\n", 39));
         CHECK(csv && strstr(csv, "1.000000,cooling,0.200000,") && strstr(csv, "0.990000,heating,0.173205,"));
@@ -255,6 +252,20 @@ static void test_search(void)
         free(sc); free(csv); free(rep);
         CHECK(count_lines("o/c_onset_f.csv") == 1 + 21);
     }
+    /* an explicit cell: --lx/--ly */
+    snprintf(prefix, sizeof prefix, "%s/o/d", g_dir);
+    rc = run_cell("--onset", "--plan", "-q", "--prefix", prefix, "--fem", fem, "--lx", "0.09", "--ly", "0.15", base, (char *)NULL);
+    CHECK(rc == 0);
+    snprintf(prefix, sizeof prefix, "%s/o/c", g_dir);
+    {
+        char *sc = cell_read_text(path_in("o/d_onset.scene"), NULL);
+        CHECK(sc && strstr(sc, "Lx = 0.09\n") && strstr(sc, "Ly = 0.15\n"));
+        free(sc);
+    }
+    /* a stale summary (another mesh) is refused */
+    put("o/c_x+0_y+0_summary.txt", "mesh: 0.1 x 0.1 x 0.05, 3 x 3 x 5 nodes\nenergy per reference volume: 1\nstages: 1\n", 0);
+    rc = run_cell("--collect", "-q", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base, (char *)NULL);
+    CHECK(rc == 1);
 }
 
 static void test_errors(void)
@@ -273,6 +284,8 @@ static void test_errors(void)
     CHECK(run_cell("--plan", "-a", "0.075", "-b", "0.156", "-j", "0", base, (char *)NULL) == 2);   /* out of range */
     CHECK(run_cell("--plan", "-a", "0.075", "-b", "0.156", "--bogus", base, (char *)NULL) == 2);
     CHECK(run_cell("--plan", "-a", "0.075", base, (char *)NULL) == 2);                              /* -b missing */
+    CHECK(run_cell("--plan", "--lx", "0.075", "--ly", "0.1", base, (char *)NULL) == 2);             /* --lx without --onset */
+    CHECK(run_cell("--onset", "--plan", "--prefix", prefix, base, (char *)NULL) == 2);              /* no cell, no estimate */
     /* bad input: 1 */
     CHECK(run_cell("--plan", "-a", "0.075", "-b", "0.156", "--prefix", prefix, path_in("nope.scene"), (char *)NULL) == 1);
     put("bad.scene", "Lx = 0.1\nLy = zero\n", 0);
@@ -296,7 +309,7 @@ static void test_errors(void)
     /* a missing program: 3 */
     CHECK(run_cell("--run", "-q", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", path_in("no-such-fem"), base, (char *)NULL) == 3);
     /* onset collect before the run: 1 */
-    CHECK(run_cell("--onset", "--collect", "-q", "-a", "0.09", "-b", "0.15", "--prefix", prefix, "--fem", fem, base, (char *)NULL) == 1);
+    CHECK(run_cell("--onset", "--collect", "-q", "--lx", "0.09", "--ly", "0.15", "--prefix", prefix, "--fem", fem, base, (char *)NULL) == 1);
 }
 
 int main(void)
