@@ -360,7 +360,9 @@ typedef struct cell_summary {
     int have_mesh, have_amp, converged;  /* converged: every stage line says converged */
     int nstage;
     int mode_m[2][2];                    /* wave vectors (mx, my) */
+    double mode_angle[2];                /* their angles to n0 [deg] (-1 if not given) */
     int nmode;
+    double wall;                         /* wall time of the run [s] (-1 if not given) */
     /* stage lines: param, amp, E/V (for the onset) */
     double *sp, *sa, *se;
     int ns, scap;
@@ -398,11 +400,18 @@ static int cell_summary_read(cell_summary *S, const char *path)
             }
             S->have_mesh = 1;
         } else if (!strncmp(s, "stages:", 7)) {
+            char *wt = strstr(s, "wall time:");
             have_stages = 1;
+            if (!wt || sscanf(wt + 10, "%lf", &S->wall) != 1 || !(S->wall >= 0)) S->wall = -1;
         } else if (!strncmp(s, "wave vector ", 12) && (v = strstr(s, "(mx, my) = (")) != NULL && S->nmode < 2) {
             if (sscanf(v + 12, "%d, %d)", &S->mode_m[S->nmode][0], &S->mode_m[S->nmode][1]) != 2) {
                 fprintf(stderr, "lce-cell: %s:%d: malformed wave vector line\n", path, line); rc = CELL_EINPUT;
-            } else S->nmode++;
+            } else {
+                char *an = strstr(v, "angle to n0 ");
+                S->mode_angle[S->nmode] = -1;
+                if (an && sscanf(an + 12, "%lf", &S->mode_angle[S->nmode]) != 1) S->mode_angle[S->nmode] = -1;
+                S->nmode++;
+            }
         } else if (!strncmp(s, "stage ", 6)) {
             int q, nc = 0;
             char pname[32], conv[32];
@@ -586,7 +595,7 @@ typedef struct cell_job {
 typedef struct cell_window {
     int pc, qc;                /* centre on the grid */
     int done;                  /* all nine finished */
-    double E[9], amp[9];
+    double E[9], amp[9], wall[9];
     int conv[9];
     double c[6];               /* fit, when done */
     int decision;              /* 0 inside, 1 move, -1 stuck, 2 incomplete */
@@ -694,7 +703,7 @@ static int cell_state_build(cell_state *S)
                 st = cell_job_status(&J, &sm);
                 if (st < 0) return -st;
                 if (st == 0) { S->todo[S->ntodo++] = J; missing++; W->E[k] = HUGE_VAL; continue; }
-                W->E[k] = sm.epv; W->amp[k] = sm.have_amp ? sm.amp : -1; W->conv[k] = sm.converged;
+                W->E[k] = sm.epv; W->amp[k] = sm.have_amp ? sm.amp : -1; W->conv[k] = sm.converged; W->wall[k] = sm.wall;
                 cell_summary_free(&sm);
             }
         if (missing) return CELL_OK;
@@ -857,7 +866,7 @@ static int cell_write_landscape(const cell_state *S)
     char title[200];
     cell_bprintf(&b, "# lce-cell landscape: energy per reference volume of the calibrated cells; t = %.10g, step %.10g t;"
                      " fit E = c0 + c1 u + c2 v + c3 u^2 + c4 u v + c5 v^2, u = (Lx - Lx_centre)/(step t)\n", t, d / t);
-    cell_bprintf(&b, "window,p,q,Lx_over_t,Ly_over_t,nx,ny,nz,energy_density,amplitude_over_t,converged,fit\n");
+    cell_bprintf(&b, "window,p,q,Lx_over_t,Ly_over_t,nx,ny,nz,energy_density,amplitude_over_t,converged,fit,wall_s\n");
     for (w = 0; w < S->nwin; w++) {
         W = &S->win[w];
         if (!W->done) continue;
@@ -868,8 +877,8 @@ static int cell_write_landscape(const cell_state *S)
             char nm[64];
             cell_cell_name(nm, sizeof nm, p, q);
             cell_job_make(&J, S, nm, S->a1 + p * d, S->a2 + q * d, 1.0);
-            cell_bprintf(&b, "%d,%d,%d,%.8f,%.8f,%d,%d,%d,%.12e,%.6f,%d,%.12e\n", w, p, q, J.Lx / t, J.Ly / t, J.nx, J.ny, J.nz,
-                         W->E[k], W->amp[k], W->conv[k], cell_quad_eval(W->c, k % 3 - 1, k / 3 - 1));
+            cell_bprintf(&b, "%d,%d,%d,%.8f,%.8f,%d,%d,%d,%.12e,%.6f,%d,%.12e,%.1f\n", w, p, q, J.Lx / t, J.Ly / t, J.nx, J.ny, J.nz,
+                         W->E[k], W->amp[k], W->conv[k], cell_quad_eval(W->c, k % 3 - 1, k / 3 - 1), W->wall[k]);
         }
         {
             double r2 = 0, sp = 0, mn = W->E[0], mx = W->E[0];
@@ -980,6 +989,44 @@ static int cell_write_rows(const cell_state *S, const cell_summary *sm, const ce
     return rc;
 }
 
+/* wall times: the distinct calibrated runs and the optimum cells, and what N parallel jobs make of
+   them (each window's runs are independent; the windows and the optimum follow one another) */
+static void cell_cost_report(const cell_state *S, const cell_summary *sm, int nm)
+{
+    int w, k, i, nr = 0, seen_n = 0;
+    double tot = 0, opt = 0, crit[5] = {0, 0, 0, 0, 0};
+    static const int NJ[5] = {1, 2, 3, 9, 64};
+    int seen[CELL_MAXWIN * 9][2];
+    for (w = 0; w < S->nwin; w++) {
+        const cell_window *W = &S->win[w];
+        double win_t[9];
+        int nw = 0, j;
+        if (!W->done) continue;
+        for (k = 0; k < 9; k++) {
+            int p = W->pc + k % 3 - 1, q = W->qc + k / 3 - 1, dup = 0;
+            for (i = 0; i < seen_n; i++) if (seen[i][0] == p && seen[i][1] == q) dup = 1;
+            if (dup || W->wall[k] < 0) continue;
+            seen[seen_n][0] = p; seen[seen_n][1] = q; seen_n++;
+            win_t[nw++] = W->wall[k]; tot += W->wall[k]; nr++;
+        }
+        /* greedy longest-first on N workers: the window's makespan */
+        for (j = 0; j < 5; j++) {
+            double lane[64];
+            int a, b;
+            double sorted[9];
+            memcpy(sorted, win_t, sizeof(double) * nw);
+            for (a = 0; a < nw; a++) for (b = a + 1; b < nw; b++) if (sorted[b] > sorted[a]) { double x = sorted[a]; sorted[a] = sorted[b]; sorted[b] = x; }
+            for (a = 0; a < NJ[j]; a++) lane[a] = 0;
+            for (a = 0; a < nw; a++) { int m = 0; for (b = 1; b < NJ[j]; b++) if (lane[b] < lane[m]) m = b; lane[m] += sorted[a]; }
+            { double mk = 0; for (a = 0; a < NJ[j]; a++) mk = lane[a] > mk ? lane[a] : mk; crit[j] += mk; }
+        }
+    }
+    for (k = 0; k < nm; k++) if (sm[k].wall > 0) opt += sm[k].wall;
+    printf("cost: %d calibrated runs, %.1f s of wall time in all (as each ran); optimum cell(s) %.1f s\n", nr, tot, opt);
+    printf("cost: the calibrated windows with N parallel jobs (longest first):");
+    for (k = 0; k < 5; k++) printf(" N=%d %.1f s%s", NJ[k], crit[k], k < 4 ? "," : "\n");
+}
+
 /* ---- the search driver ---------------------------------------------------------------------- */
 static int cell_search(cell_state *S)
 {
@@ -1030,8 +1077,16 @@ static int cell_search(cell_state *S)
         for (k = 0; k < nm; k++)
             printf("optimum cell %d (%dx%dx%d nodes): energy density %.10e, amplitude/t %.6f%s\n", k + 1, opt[k].nx, opt[k].ny,
                    opt[k].nz, sm[k].epv, sm[k].amp, sm[k].converged ? "" : " (NOT converged)");
+        for (k = 0; k < nm; k++) {
+            int q;
+            if (sm[k].nmode < 1) continue;
+            printf("optimum cell %d wave vectors (mx, my), angle to n0:", k + 1);
+            for (q = 0; q < sm[k].nmode; q++)
+                printf(" (%d, %d) %.2f deg%s", sm[k].mode_m[q][0], sm[k].mode_m[q][1], sm[k].mode_angle[q], q + 1 < sm[k].nmode ? "," : "\n");
+        }
         if (nm == 2)
             printf("mesh convergence: |E1 - E2| / |E2| = %.3e\n", fabs(sm[0].epv - sm[1].epv) / fabs(sm[1].epv));
+        cell_cost_report(S, sm, nm);
         rc = cell_write_rows(S, sm, opt, nm);
         for (k = 0; k < nm; k++) cell_summary_free(&sm[k]);
         return rc;
