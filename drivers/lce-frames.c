@@ -1,6 +1,6 @@
 /* lce-frames: height-map frames and the dominant wave vectors over time, from a sequence of lce-fem
    checkpoints (or height maps) of one scene, e.g. the coarsening run of scenes/r2_coarsen10.scene.
-   Usage: lce-frames [-h] [-o prefix] [--range R] [--first K] scene-file input...
+   Usage: lce-frames [-h] [-o prefix] [--range R] [--first K] [--tile TX TY] scene-file input...
    Each input is an lce-fem checkpoint (<out>.ckpt, copied aside at intervals: see
    scripts/coarsen_frames.sh) or an lce-fem height map (*.csv, "x,y,z" rows). For frame K it writes
    <prefix>_K.png (height minus its mean, in units of the thickness t, colour range -R..R; row 0 at
@@ -9,6 +9,8 @@
      mx2,my2,wavelength2_over_t,angle2_deg,power2,a1_over_t,a2_over_t
    (the two strongest Fourier modes, k = 2 pi (mx/Lx, my/Ly), angle to n0; a1 = Lx/|mx1|,
    a2 = Ly/|my1|, the unit cell of a cross-hatch (mx1, +-my1), empty when mx1 or my1 is 0).
+   --tile TX TY repeats the periodic height map TX x TY times in the PNG (e.g. an optimum unit cell
+   shown over a larger area).
    Exit status: 0 ok, 1 bad input, 2 usage, 3 I/O. */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
@@ -21,11 +23,12 @@
 
 static void usage(FILE *fp)
 {
-    fprintf(fp, "usage: lce-frames [-h] [-o prefix] [--range R] [--first K] scene-file input...\n"
+    fprintf(fp, "usage: lce-frames [-h] [-o prefix] [--range R] [--first K] [--tile TX TY] scene-file input...\n"
                 "  inputs: lce-fem checkpoints of the scene's mesh, or its height maps (*.csv)\n"
                 "  -o PREFIX   output prefix (default: the scene's out, + \"_frame\")\n"
                 "  --range R   colour range -R..R of height/t (default 0: the range of the first input), > 0\n"
                 "  --first K   number of the first frame (default 1), 0..99999999\n"
+                "  --tile TX TY  repeat the periodic map TX x TY times in the PNG (default 1 1), 1..64\n"
                 "  -h          this help\n"
                 "Writes <prefix>_<K>.png per input and appends to <prefix>_waves.csv (header if new).\n"
                 "Exit: 0 ok, 1 bad input, 2 usage, 3 I/O.\n");
@@ -69,7 +72,7 @@ int main(int argc, char **argv)
 {
     const char *scene = NULL, *prefix = NULL;
     char err[1400], pre[1100], path[1200];
-    double range = 0, first = 1;
+    double range = 0, first = 1, tx = 1, ty = 1;
     int a, nin = 0, rc = 0, k;
     char **in = (char **)calloc((size_t)argc, sizeof(char *));
     lce_fem_scene_t sc;
@@ -84,6 +87,11 @@ int main(int argc, char **argv)
             if (!parse_num(argv[++a], 1e-12, 1e6, &range)) { fprintf(stderr, "lce-frames: --range '%s': a number > 0\n", argv[a]); free(in); return 2; }
         } else if (!strcmp(argv[a], "--first") && a + 1 < argc) {
             if (!parse_num(argv[++a], 0, 99999999, &first) || first != floor(first)) { fprintf(stderr, "lce-frames: --first '%s': an integer in 0..99999999\n", argv[a]); free(in); return 2; }
+        } else if (!strcmp(argv[a], "--tile") && a + 2 < argc) {
+            if (!parse_num(argv[a + 1], 1, 64, &tx) || !parse_num(argv[a + 2], 1, 64, &ty) || tx != floor(tx) || ty != floor(ty)) {
+                fprintf(stderr, "lce-frames: --tile '%s' '%s': two integers in 1..64\n", argv[a + 1], argv[a + 2]); free(in); return 2;
+            }
+            a += 2;
         } else if (argv[a][0] == '-') { fprintf(stderr, "lce-frames: unknown option or missing value '%s' (-h for help)\n", argv[a]); free(in); return 2; }
         else if (!scene) scene = argv[a];
         else in[nin++] = argv[a];
@@ -92,7 +100,7 @@ int main(int argc, char **argv)
     if (lce_fem_scene_load(&sc, scene, err, sizeof err) != LCE_OK) { fprintf(stderr, "lce-frames: %s\n", err); free(in); return 1; }
     snprintf(pre, sizeof pre, "%.1000s%s", prefix ? prefix : sc.out, prefix ? "" : "_frame");
     if (lce_fem_create(&fem, &sc.mesh) != LCE_OK) { fprintf(stderr, "lce-frames: cannot create the mesh\n"); free(in); return 3; }
-    h = (double *)malloc(2 * (size_t)fem.nx * fem.ny * sizeof(double));
+    h = (double *)malloc((1 + (size_t)tx * (size_t)ty) * (size_t)fem.nx * fem.ny * sizeof(double));
     if (!h) { lce_fem_free(&fem); free(in); return 3; }
     img = h + (size_t)fem.nx * fem.ny;
     snprintf(path, sizeof path, "%s_waves.csv", pre);
@@ -125,12 +133,15 @@ int main(int argc, char **argv)
         mean /= n;
         lce_fem_pattern(&pat, h, fem.nx, fem.ny, fem.L[0], fem.L[1], sc.mat.n0);
         if (range <= 0) range = pat.amplitude > 0 ? 0.5 * pat.amplitude / t * 1.2 : 1e-3;
-        for (j = 0; j < fem.ny; j++)
-            for (i = 0; i < fem.nx; i++) img[i + (long)fem.nx * (fem.ny - 1 - j)] = (h[i + (long)fem.nx * j] - mean) / t;
-        scale = 600 / (fem.nx > fem.ny ? fem.nx : fem.ny);
-        snprintf(path, sizeof path, "%s_%04d.png", pre, (int)first + k);
-        if (lce_png_write_field(path, fem.nx, fem.ny, img, -range, range, scale < 1 ? 1 : scale) != LCE_OK) {
-            fprintf(stderr, "lce-frames: cannot write %s\n", path); rc = 3; break;
+        {
+            int W = fem.nx * (int)tx, H = fem.ny * (int)ty;
+            for (j = 0; j < H; j++)
+                for (i = 0; i < W; i++) img[i + (long)W * (H - 1 - j)] = (h[i % fem.nx + (long)fem.nx * (j % fem.ny)] - mean) / t;
+            scale = 600 / (W > H ? W : H);
+            snprintf(path, sizeof path, "%s_%04d.png", pre, (int)first + k);
+            if (lce_png_write_field(path, W, H, img, -range, range, scale < 1 ? 1 : scale) != LCE_OK) {
+                fprintf(stderr, "lce-frames: cannot write %s\n", path); rc = 3; break;
+            }
         }
         fprintf(csv, "%d,%s,%ld,%.6f,%.6f", (int)first + k, in[k], step, pat.amplitude / t, pat.rms / t);
         for (i = 0; i < 2; i++)
