@@ -759,8 +759,12 @@ static void cell_on_sigint(int s) { (void)s; cell_stop = 1; }
 static int cell_run_jobs(const cell_params *P, const cell_job *J, int n)
 {
     pid_t pid[64];
-    int who[64], nrun = 0, next = 0, failed = 0, k;
-    void (*old)(int) = signal(SIGINT, cell_on_sigint);
+    int who[64], nrun = 0, next = 0, failed = 0, k, forwarded = 0;
+    struct sigaction sa, old;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = cell_on_sigint; /* no SA_RESTART: wait() returns EINTR, so the interrupt is seen at once */
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old);
     while ((next < n && !cell_stop) || nrun > 0) {
         while (nrun < P->jobs && next < n && !cell_stop) {
             char ck[CELL_PATH + 8], log[CELL_PATH + 12];
@@ -785,6 +789,11 @@ static int cell_run_jobs(const cell_params *P, const cell_job *J, int n)
             }
             pid[nrun] = c; who[nrun] = next; nrun++; next++;
         }
+        if (cell_stop && !forwarded) { /* Ctrl-C reaches the jobs from the terminal; a kill -INT of lce-cell alone is passed on */
+            int i;
+            for (i = 0; i < nrun; i++) kill(pid[i], SIGINT);
+            forwarded = 1;
+        }
         if (nrun > 0) {
             int st, i;
             pid_t c = wait(&st);
@@ -803,7 +812,7 @@ static int cell_run_jobs(const cell_params *P, const cell_job *J, int n)
             pid[i] = pid[nrun - 1]; who[i] = who[nrun - 1]; nrun--;
         }
     }
-    signal(SIGINT, old);
+    sigaction(SIGINT, &old, NULL);
     if (cell_stop) { fprintf(stderr, "lce-cell: interrupted; rerun the same command to resume\n"); return CELL_EINT; }
     return failed ? CELL_EFAIL : CELL_OK;
 }
