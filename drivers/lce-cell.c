@@ -35,6 +35,7 @@
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <sys/stat.h>
+#include <time.h>
 
 #define CELL_OK 0
 #define CELL_EINPUT 1
@@ -751,6 +752,13 @@ static void cell_opt_job(cell_job *J, const cell_state *S, int m)
 }
 
 /* ---- running jobs --------------------------------------------------------------------------- */
+static double cell_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
 static volatile sig_atomic_t cell_stop = 0;
 static void cell_on_sigint(int s) { (void)s; cell_stop = 1; }
 
@@ -759,7 +767,8 @@ static void cell_on_sigint(int s) { (void)s; cell_stop = 1; }
 static int cell_run_jobs(const cell_params *P, const cell_job *J, int n)
 {
     pid_t pid[64];
-    int who[64], nrun = 0, next = 0, failed = 0, k, forwarded = 0;
+    int who[64], nrun = 0, next = 0, failed = 0, k, forwarded = 0, ndone = 0;
+    double t0 = cell_now();
     struct sigaction sa, old;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = cell_on_sigint; /* no SA_RESTART: wait() returns EINTR, so the interrupt is seen at once */
@@ -810,6 +819,11 @@ static int cell_run_jobs(const cell_params *P, const cell_job *J, int n)
                 }
             }
             pid[i] = pid[nrun - 1]; who[i] = who[nrun - 1]; nrun--;
+            ndone++;
+            if (!P->quiet) {
+                double el = cell_now() - t0, left = ndone > 0 ? el / ndone * (n - ndone) : 0;
+                fprintf(stderr, "lce-cell: %d/%d jobs of this step done, elapsed %.0f s, ~%.0f s left\n", ndone, n, el, left);
+            }
         }
     }
     sigaction(SIGINT, &old, NULL);
