@@ -1147,7 +1147,6 @@ static int cell_onset_collect(const cell_state *S, const cell_job *J)
     if (rc) return rc;
     if (sm.ns < 2) { fprintf(stderr, "lce-cell: %s: fewer than two stage lines\n", J->summary); cell_summary_free(&sm); return CELL_EINPUT; }
     if ((rc = cell_material(&m, &tab, S->B))) { cell_summary_free(&sm); return rc; }
-    m.bulk = S->B->sc.mat.bulk;
     x = (double *)malloc(3 * (size_t)sm.ns * sizeof(double));
     if (!x) { cell_summary_free(&sm); if (tab) lce_tab_free(tab); return CELL_EFAIL; }
     ya = x + sm.ns; ye = ya + sm.ns;
