@@ -1,48 +1,481 @@
 /* lce-fem: run a finite-element scene (a slab of LCE or rubber on a clamped foundation).
-   Usage: lce-fem [-h] [-r] [-t threads] scene-file
-     -h   print every scene key with its default and meaning
-     -r   resume from <out>.ckpt (written periodically, at stage ends, on Ctrl-C or failure)
-     -t   OpenMP threads (overrides the scene's 'threads')
-   Exit status: 0 done, 1 bad arguments, 2 bad scene, 3 a failed element or I/O error,
-   130 interrupted (checkpoint written: rerun with -r). */
+   Usage: lce-fem [-h] [-n] [-r] [-q] [-t N] SCENE
+     -h, --help       every scene key with its default, range and meaning
+     -n, --check      check the scene and exit
+     -r, --resume     resume from <out>.ckpt (written periodically, at stage ends, on Ctrl-C or failure)
+     -t, --threads N  OpenMP threads (overrides the scene's 'threads')
+     -q, --quiet      no progress on stderr (overrides the scene's 'progress')
+   Exit status: 0 done, 1 bad scene, 2 usage, 3 a failed element, a non-finite result or an I/O
+   error, 130 interrupted (checkpoint written: rerun with -r).
+
+   The scene (a "key = value" file) belongs to this driver: ONE key table below (name, field,
+   type, default, range, one-line doc) drives parsing, defaults, range checks and -h. Keys that
+   depend on each other (the ramp, the law's parameters, the solver's) are checked once, after
+   parsing, in scene_resolve(); a key that would have no effect is an error. */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "lce.h"
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
+#include "lce_cli.h"
+#include <stddef.h>
 #include <signal.h>
 #include <time.h>
-#include <math.h>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 #if defined(__unix__) || defined(__APPLE__)
 #include <unistd.h>
 #include <sys/stat.h>
-#include <errno.h>
+#define HAVE_POSIX 1
 #endif
 
-/* create the directories of an output prefix such as "out/run1" (like mkdir -p of "out"), so a
-   fresh checkout can run any scene; silently does nothing where POSIX mkdir is unavailable */
-static void make_parent_dirs(const char *prefix)
+/* ==== the scene ================================================================================ */
+enum { RAMP_NONE = 0, RAMP_LAMBDA_S, RAMP_F };
+enum { SOLVER_AUTO = -1 };
+#define PATH_MAX_SCENE 1024
+#define MAX_STAGES 100000      /* loading + unloading stages */
+#define MAX_NODES 100000000.0  /* nx ny nz: beyond this the mesh does not fit in memory anyway */
+
+typedef struct scene {
+    double L[3];
+    int n[3];
+    int top, split, volumetric;
+    int law;
+    double mu, bulk, lambda_s, alpha, f, n0[3];
+    char table[PATH_MAX_SCENE];
+    int ramp;
+    double ramp_from, ramp_to, ramp_step;
+    int unload;
+    double unload_to;
+    int solver;                  /* SOLVER_AUTO or an lce_fem_method */
+    double rho, dt_factor, damping, ftol, ketol;
+    long max_steps;
+    double fire_dtmax;
+    double noise;
+    int noise_each_stage;
+    unsigned long long seed;
+    char start[PATH_MAX_SCENE];
+    char out[PATH_MAX_SCENE];
+    int vtk, height, svg, log, summary, checkpoint;
+    double checkpoint_every;
+    long log_every;
+    int threads, progress;
+    double pattern_threshold, director_far;
+    long stop_after;
+    int line[64];                /* line of each key in the file, 0 = not given */
+    const char *name;            /* the scene file's name (messages) */
+} scene_t;
+
+enum { T_DBL, T_INT, T_LONG, T_U64, T_BOOL, T_ENUM, T_STR, T_VEC3 };
+enum { OPEN_LO = 1, OPEN_HI = 2 };   /* range ends that are excluded */
+typedef struct choice { const char *name; int value; } choice_t;
+typedef struct key {
+    const char *name;
+    size_t off;
+    int type;
+    const char *def;             /* default, written as in a scene; NULL: see defdoc */
+    const char *defdoc;          /* -h's default when def is NULL: "(required)" or how it is derived */
+    double min, max;
+    int open;
+    const choice_t *choices;     /* T_ENUM: the values; T_DBL: words that stand for a number */
+    const char *doc;
+} key_t;
+
+static const choice_t ch_top[] = {{"free", 0}, {"clamped", 1}, {NULL, 0}};
+static const choice_t ch_split[] = {{"mirrored", LCE_FEM_SPLIT_MIRRORED}, {"kuhn", LCE_FEM_SPLIT_KUHN}, {NULL, 0}};
+static const choice_t ch_vol[] = {{"nodal", LCE_FEM_VOL_NODAL}, {"element", LCE_FEM_VOL_ELEMENT}, {NULL, 0}};
+static const choice_t ch_law[] = {{"nh", LCE_LAW_NH}, {"nh-spont", LCE_LAW_NH_SPONT}, {"ideal", LCE_LAW_IDEAL},
+                                  {"ni", LCE_LAW_NI}, {"r1", LCE_LAW_R1}, {"r2", LCE_LAW_R2}, {NULL, 0}};
+static const choice_t ch_ramp[] = {{"none", RAMP_NONE}, {"lambda_s", RAMP_LAMBDA_S}, {"f", RAMP_F}, {NULL, 0}};
+/* solvers by name: a new lce_fem_method is one line here */
+static const choice_t ch_solver[] = {{"auto", SOLVER_AUTO}, {"damped", LCE_FEM_DAMPED}, {"fire", LCE_FEM_FIRE}, {NULL, 0}};
+static const choice_t ch_vtk[] = {{"none", 0}, {"final", 1}, {"stages", 2}, {NULL, 0}};
+static const choice_t ch_auto[] = {{"auto", -1}, {NULL, 0}};
+static const choice_t ch_start[] = {{"reference", 0}, {NULL, 0}};
+
+/* ranges keep every derived number (energies ~ mu L^3, forces squared ~ mu^2 h^4, Ls^-2) far
+   inside double precision; the stages also stop on a non-finite residual */
+#define BIG 1e100
+#define LMIN 1e-30
+#define LMAX 1e30
+#define LS_MIN 1e-3
+#define LS_MAX 1e3
+#define K(name, field, type, def, defdoc, lo, hi, open, ch, doc) \
+    {name, offsetof(scene_t, field), type, def, defdoc, lo, hi, open, ch, doc}
+static const key_t keys[] = {
+    K("Lx", L[0], T_DBL, NULL, "(required)", LMIN, LMAX, 0, NULL, "slab length along x (periodic) [length]"),
+    K("Ly", L[1], T_DBL, NULL, "(required)", LMIN, LMAX, 0, NULL, "slab length along y (periodic) [length]"),
+    K("Lz", L[2], T_DBL, NULL, "(required)", LMIN, LMAX, 0, NULL, "slab thickness; the reference slab is -Lz < z < 0"),
+    K("nx", n[0], T_INT, NULL, "(required)", 1, 100000, 0, NULL, "nodes along x per period"),
+    K("ny", n[1], T_INT, NULL, "(required)", 1, 100000, 0, NULL, "nodes along y per period (1 = plane strain in x-z)"),
+    K("nz", n[2], T_INT, NULL, "(required)", 2, 100000, 0, NULL, "nodes through the thickness (the paper needs >= 30)"),
+    K("top", top, T_ENUM, "free", NULL, 0, 0, 0, ch_top, "top face z = 0 (the bottom z = -Lz is always clamped)"),
+    K("split", split, T_ENUM, "mirrored", NULL, 0, 0, 0, ch_split, "tet split: mirrored (alternating Kuhn, no +-theta bias) or kuhn (biased)"),
+    K("volumetric", volumetric, T_ENUM, "nodal", NULL, 0, 0, 0, ch_vol, "bulk term on nodal-averaged J (no locking) or per element (locks)"),
+    K("law", law, T_ENUM, NULL, "(required)", 0, 0, 0, ch_law, "energy; r1, r2 are relaxed W_NI from a table (lce-relax)"),
+    K("mu", mu, T_DBL, "1", NULL, LMIN, LMAX, 0, NULL, "shear modulus [stress]"),
+    K("bulk", bulk, T_DBL, NULL, "100 mu", LMIN, LMAX, 0, NULL, "bulk modulus B of the wrapper W(F J^-1/3) + B/2 (J-1)^2 [stress]"),
+    K("lambda_s", lambda_s, T_DBL, "1", NULL, LS_MIN, LS_MAX, 0, NULL, "spontaneous elongation (nh-spont, ideal, ni; r1/r2: must equal the table's)"),
+    K("alpha", alpha, T_DBL, "0.05", NULL, 0, LS_MAX, 0, NULL, "non-ideality of W_NI (ni; r1/r2: must equal the table's)"),
+    K("f", f, T_DBL, "1", NULL, 0, 1, 0, NULL, "mixture f W_LCE + (1-f) W_NH (ideal, ni, r1, r2)"),
+    K("n0", n0, T_VEC3, "1 0 0", NULL, 0, 0, 0, NULL, "imprinted director (three numbers, normalised)"),
+    K("table", table, T_STR, NULL, "(required for r1, r2)", 0, 0, 0, NULL, "relaxed-law table file (r1, r2 only)"),
+    K("ramp", ramp, T_ENUM, "none", NULL, 0, 0, 0, ch_ramp, "quasi-static protocol: the parameter ramped over equilibrated stages"),
+    K("ramp_from", ramp_from, T_DBL, NULL, "lambda_s or f", -BIG, BIG, 0, NULL, "first value of the ramped parameter"),
+    K("ramp_to", ramp_to, T_DBL, NULL, "(required with ramp)", -BIG, BIG, 0, NULL, "last loading value"),
+    K("ramp_step", ramp_step, T_DBL, NULL, "|to - from|/10", 0, BIG, OPEN_LO, NULL, "increment between equilibrated stages"),
+    K("unload", unload, T_BOOL, "0", NULL, 0, 1, 0, NULL, "1: after reaching ramp_to, ramp back to unload_to"),
+    K("unload_to", unload_to, T_DBL, NULL, "ramp_from", -BIG, BIG, 0, NULL, "last unloading value (with unload = 1)"),
+    K("solver", solver, T_ENUM, "auto", NULL, 0, 0, 0, ch_solver, "auto: fire while the surface is flat, damped (the paper's) once patterned"),
+    K("rho", rho, T_DBL, "1", NULL, LMIN, LMAX, 0, NULL, "density [mass/length^3] (sets the time scale only)"),
+    K("dt_factor", dt_factor, T_DBL, "0.5", NULL, 0, 1, OPEN_LO, NULL, "c in dt = c h sqrt(rho/(B + 4 mu_eff/3))"),
+    K("damping", damping, T_DBL, "auto", NULL, 0, BIG, 0, ch_auto, "gamma [1/time] of damped dynamics; auto = 2 omega_1 (critical, slowest mode)"),
+    K("ftol", ftol, T_DBL, "1e-6", NULL, 0, 1, OPEN_LO, NULL, "converged when max nodal force / (mu hbar^2) < ftol (1e-8 near an instability)"),
+    K("ketol", ketol, T_DBL, "1e-14", NULL, 0, 1, OPEN_LO, NULL, "... and kinetic energy / (mu V) < ketol"),
+    K("max_steps", max_steps, T_LONG, "200000", NULL, 1, 1000000000, 0, NULL, "step limit per stage (then the stage is logged as not converged)"),
+    K("fire_dtmax", fire_dtmax, T_DBL, "1.6", NULL, 0, 4, OPEN_LO, NULL, "largest FIRE step in units of the stable dt"),
+    K("noise", noise, T_DBL, "1e-3", NULL, 0, 0.5, OPEN_HI, NULL, "seeded random perturbation of free nodes, in units of hz"),
+    K("noise_each_stage", noise_each_stage, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: perturb at every loading stage; 0: only at the start"),
+    K("seed", seed, T_U64, "1", NULL, 0, 0, 0, NULL, "random seed (unsigned 64-bit integer)"),
+    K("start", start, T_STR, "reference", NULL, 0, 0, 0, ch_start, "reference, or a checkpoint to start from (its u, not its protocol)"),
+    K("out", out, T_STR, NULL, "<scene name>", 0, 0, 0, NULL, "output prefix: <out>.log, <out>_summary.txt, <out>_height.csv/.png, ..."),
+    K("vtk", vtk, T_ENUM, "none", NULL, 0, 0, 0, ch_vtk, "VTK of the deformed mesh (ParaView) at the end or at every stage"),
+    K("height", height, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: top-surface height map <out>_height.csv and .png at the end"),
+    K("svg", svg, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: <out>_amplitude.svg, amplitude/thickness against the ramped parameter"),
+    K("log", log, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: <out>.log, a trace per stage and one line per stage"),
+    K("summary", summary, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: <out>_summary.txt (amplitude, wave vectors, energy per volume)"),
+    K("checkpoint", checkpoint, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: <out>.ckpt at stage ends, every checkpoint_every s, on failure or Ctrl-C"),
+    K("checkpoint_every", checkpoint_every, T_DBL, "300", NULL, 0, BIG, OPEN_LO, NULL, "seconds of wall time between checkpoints"),
+    K("log_every", log_every, T_LONG, "1000", NULL, 1, 1000000000, 0, NULL, "steps between trace lines in the log"),
+    K("threads", threads, T_INT, "0", NULL, 0, 1024, 0, NULL, "OpenMP threads (0 = the runtime's default; -t overrides)"),
+    K("progress", progress, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: progress and time left on stderr (-q overrides)"),
+    K("pattern_threshold", pattern_threshold, T_DBL, "0.02", NULL, 0, BIG, OPEN_LO, NULL, "amplitude/thickness above which the surface counts as patterned"),
+    K("director_far", director_far, T_DBL, "30", NULL, 0, 90, OPEN_LO | OPEN_HI, NULL, "degrees; a director further than this from n0 counts as microstructure"),
+    K("stop_after", stop_after, T_LONG, "0", NULL, 0, 2000000000, 0, NULL, "testing: behave as if interrupted (Ctrl-C) after this many steps of this process (0 = never)"),
+    {NULL, 0, 0, NULL, NULL, 0, 0, 0, NULL, NULL}};
+#undef K
+#define NKEYS ((int)(sizeof keys / sizeof keys[0]) - 1)
+
+static int key_index(const char *name)
 {
-#if defined(__unix__) || defined(__APPLE__)
-    char dir[1100];
-    size_t k, n = strlen(prefix);
-    if (n >= sizeof dir) return;
-    memcpy(dir, prefix, n + 1);
-    for (k = 1; k < n; k++)
-        if (dir[k] == '/') {
-            dir[k] = '\0';
-            if (mkdir(dir, 0777) != 0 && errno != EEXIST) return;
-            dir[k] = '/';
-        }
-#else
-    (void)prefix;
-#endif
+    int i;
+    for (i = 0; keys[i].name; i++) if (!strcmp(keys[i].name, name)) return i;
+    return -1;
+}
+/* line of key `name` in the scene (0: not given) */
+static int given(const scene_t *s, const char *name)
+{
+    int i = key_index(name);
+    return i >= 0 ? s->line[i] : 0;
 }
 
+static const char *choice_name(const choice_t *c, int v)
+{
+    for (; c && c->name; c++) if (c->value == v) return c->name;
+    return "?";
+}
+
+/* the range of key k in words, for messages and -h */
+static void key_range(const key_t *k, char *b, size_t n)
+{
+    const choice_t *c;
+    size_t u = 0;
+    b[0] = 0;
+    if (k->type == T_ENUM || (k->type == T_STR && k->choices)) {
+        for (c = k->choices; c->name && u < n; c++)
+            u += (size_t)snprintf(b + u, n - u, "%s%s", c == k->choices ? "" : " | ", c->name);
+        if (k->type == T_STR && u < n) snprintf(b + u, n - u, " | a path");
+        return;
+    }
+    switch (k->type) {
+    case T_BOOL: snprintf(b, n, "0 | 1"); return;
+    case T_U64: snprintf(b, n, "integer >= 0"); return;
+    case T_STR: snprintf(b, n, "a path"); return;
+    case T_VEC3: snprintf(b, n, "x y z, not all 0"); return;
+    default: break;
+    }
+    if (k->choices) u += (size_t)snprintf(b, n, "%s | ", k->choices[0].name);
+    if (u >= n) return;
+    if (k->type == T_INT || k->type == T_LONG) {
+        if (k->max >= 1e9) snprintf(b + u, n - u, "integer >= %.0f", k->min);
+        else snprintf(b + u, n - u, "integer in [%.0f, %.0f]", k->min, k->max);
+    } else if (k->min <= -BIG && k->max >= BIG) snprintf(b + u, n - u, "a number");
+    else if (k->max >= BIG) snprintf(b + u, n - u, "%s %g", k->open & OPEN_LO ? ">" : ">=", k->min);
+    else snprintf(b + u, n - u, "%c%g, %g%c", k->open & OPEN_LO ? '(' : '[', k->min, k->max, k->open & OPEN_HI ? ')' : ']');
+}
+
+/* parse value v of key k into s; 0, or -1 with a message in err */
+static int key_parse(scene_t *s, const key_t *k, const char *v, char *err, size_t en)
+{
+    char *dst = (char *)s + k->off, rng[160];
+    const choice_t *c;
+    key_range(k, rng, sizeof rng);
+    for (c = k->choices; c && c->name; c++)
+        if (!strcmp(v, c->name)) {
+            if (k->type == T_DBL) *(double *)dst = c->value;
+            else if (k->type == T_ENUM) *(int *)dst = c->value;
+            else if (k->type == T_STR) dst[0] = 0;
+            return 0;
+        }
+    switch (k->type) {
+    case T_DBL: {
+        double x;
+        int ok = cli_num(v, &x);
+        if (ok) ok = (k->open & OPEN_LO ? x > k->min : x >= k->min) && (k->open & OPEN_HI ? x < k->max : x <= k->max);
+        if (!ok) { snprintf(err, en, "%s = '%.200s': expected %s", k->name, v, rng); return -1; }
+        *(double *)dst = x;
+        return 0;
+    }
+    case T_INT: case T_LONG: case T_BOOL: {
+        long x;
+        if (!cli_long(v, (long)k->min, (long)k->max, &x)) { snprintf(err, en, "%s = '%.200s': expected %s", k->name, v, rng); return -1; }
+        if (k->type == T_LONG) *(long *)dst = x; else *(int *)dst = (int)x;
+        return 0;
+    }
+    case T_U64: {
+        unsigned long long x;
+        if (!cli_u64(v, &x)) { snprintf(err, en, "%s = '%.200s': expected an unsigned 64-bit integer", k->name, v); return -1; }
+        *(unsigned long long *)dst = x;
+        return 0;
+    }
+    case T_STR:
+        if (strlen(v) >= PATH_MAX_SCENE - 64) { snprintf(err, en, "%s: path longer than %d characters", k->name, PATH_MAX_SCENE - 64); return -1; }
+        strcpy(dst, v);
+        return 0;
+    case T_VEC3: {
+        double x[3], nn;
+        int q;
+        if (cli_list(v, x, 3) != 3 || !((nn = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])) > 0) || !(nn - nn == 0)) {
+            snprintf(err, en, "%s = '%.200s': expected three numbers, not all zero", k->name, v);
+            return -1;
+        }
+        for (q = 0; q < 3; q++) ((double *)dst)[q] = x[q] / nn;
+        return 0;
+    }
+    default: /* T_ENUM without a match */
+        snprintf(err, en, "%s = '%.200s': expected %s", k->name, v, rng);
+        return -1;
+    }
+}
+
+/* every key at its default (the derived ones are set by scene_resolve) */
+static void scene_default(scene_t *s)
+{
+    int i;
+    char err[256];
+    memset(s, 0, sizeof *s);
+    for (i = 0; keys[i].name; i++)
+        if (keys[i].def && key_parse(s, &keys[i], keys[i].def, err, sizeof err) != 0) {
+            cli_err("internal: default of key %s: %s", keys[i].name, err); /* caught by make test */
+            abort();
+        }
+}
+
+#define SCENE_ERR(line, ...) do { int n_ = snprintf(err, en, "%s:%d: ", s->name, line); \
+    if (n_ >= 0 && (size_t)n_ < en) { snprintf(err + n_, en - (size_t)n_, __VA_ARGS__); } return -1; } while (0)
+
+static int law_has(int law, const char *what)
+{
+    if (!strcmp(what, "lambda_s")) return law != LCE_LAW_NH;
+    if (!strcmp(what, "alpha")) return law == LCE_LAW_NI || law == LCE_LAW_R1 || law == LCE_LAW_R2;
+    if (!strcmp(what, "f")) return law != LCE_LAW_NH && law != LCE_LAW_NH_SPONT;
+    return 0;
+}
+
+/* number of steps of size st from a to b, the last one possibly shorter (ends exactly at b);
+   -1 if more than MAX_STAGES */
+static long stage_count(double a, double b, double st)
+{
+    double q = fabs(b - a) / st, nq = floor(q + 1e-9);
+    if (!(q <= MAX_STAGES)) return -1;
+    return (long)nq + (fabs(q - nq) > 1e-9 ? 1 : 0);
+}
+
+/* the rules between keys, once, after every key is read; each error names the line */
+static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
+{
+    static const char *req[] = {"Lx", "Ly", "Lz", "nx", "ny", "nz", "law", NULL};
+    static const char *lawkeys[] = {"lambda_s", "alpha", "f", NULL};
+    static const char *rampkeys[] = {"ramp_from", "ramp_to", "ramp_step", "unload", "unload_to", NULL};
+    int q, lr = given(s, "ramp"), ll = given(s, "law");
+    const char *lname = choice_name(ch_law, s->law);
+    for (q = 0; req[q]; q++)
+        if (!given(s, req[q])) SCENE_ERR(last_line, "missing required key '%s'", req[q]);
+    if ((double)s->n[0] * s->n[1] * s->n[2] > MAX_NODES)
+        SCENE_ERR(given(s, "nz"), "mesh of %d x %d x %d nodes: more than %.0f nodes", s->n[0], s->n[1], s->n[2], MAX_NODES);
+    if (!given(s, "bulk")) s->bulk = 100.0 * s->mu;
+    /* the law's parameters: a key the law does not read is an error */
+    for (q = 0; lawkeys[q]; q++)
+        if (given(s, lawkeys[q]) && !law_has(s->law, lawkeys[q]))
+            SCENE_ERR(given(s, lawkeys[q]), "law %s has no parameter %s (the key would have no effect)", lname, lawkeys[q]);
+    if (s->law == LCE_LAW_R1 || s->law == LCE_LAW_R2) {
+        if (!given(s, "table")) SCENE_ERR(ll, "law %s needs 'table = <file>'", lname);
+    } else if (given(s, "table"))
+        SCENE_ERR(given(s, "table"), "table is read only for laws r1 and r2, not %s", lname);
+    /* the ramp */
+    if (s->ramp == RAMP_NONE) {
+        for (q = 0; rampkeys[q]; q++)
+            if (given(s, rampkeys[q])) SCENE_ERR(given(s, rampkeys[q]), "%s has no effect without 'ramp = lambda_s | f'", rampkeys[q]);
+        if (given(s, "noise_each_stage")) SCENE_ERR(given(s, "noise_each_stage"), "noise_each_stage has no effect without a ramp");
+    } else {
+        const char *pn = s->ramp == RAMP_F ? "f" : "lambda_s";
+        double lo = s->ramp == RAMP_F ? 0.0 : LS_MIN, hi = s->ramp == RAMP_F ? 1.0 : LS_MAX;
+        long nl, nu = 0;
+        if (!law_has(s->law, pn)) SCENE_ERR(lr, "ramp = %s: law %s has no parameter %s", pn, lname, pn);
+        if (s->ramp == RAMP_LAMBDA_S && (s->law == LCE_LAW_R1 || s->law == LCE_LAW_R2))
+            SCENE_ERR(lr, "ramp = lambda_s: law %s has lambda_s fixed by its table (ramp f instead)", lname);
+        if (!given(s, "ramp_to")) SCENE_ERR(lr, "ramp needs ramp_to");
+        if (given(s, pn) && given(s, "ramp_from"))
+            SCENE_ERR(given(s, pn), "%s is the start of the ramp: give %s or ramp_from, not both", pn, pn);
+        if (!given(s, "ramp_from")) s->ramp_from = given(s, pn) ? (s->ramp == RAMP_F ? s->f : s->lambda_s) : (s->ramp == RAMP_F ? 0.0 : 1.0);
+        if (given(s, "unload_to") && !s->unload) SCENE_ERR(given(s, "unload_to"), "unload_to has no effect without unload = 1");
+        if (!given(s, "unload_to")) s->unload_to = s->ramp_from;
+        {
+            static const char *vk[] = {"ramp_from", "ramp_to", "unload_to"};
+            double v[3];
+            v[0] = s->ramp_from; v[1] = s->ramp_to; v[2] = s->unload_to;
+            for (q = 0; q < 3; q++)
+                if (!(v[q] >= lo && v[q] <= hi))
+                    SCENE_ERR(given(s, vk[q]) ? given(s, vk[q]) : lr, "%s = %g is outside the range of %s (%s)", vk[q], v[q], pn,
+                              s->ramp == RAMP_F ? "[0, 1]" : "[1e-3, 1e3]");
+        }
+        if (s->ramp_to == s->ramp_from) SCENE_ERR(given(s, "ramp_to"), "ramp_to equals ramp_from: nothing to ramp");
+        if (!given(s, "ramp_step")) s->ramp_step = fabs(s->ramp_to - s->ramp_from) / 10.0;
+        nl = stage_count(s->ramp_from, s->ramp_to, s->ramp_step);
+        if (s->unload) {
+            if (s->unload_to == s->ramp_to) SCENE_ERR(given(s, "unload_to") ? given(s, "unload_to") : given(s, "unload"), "unload_to equals ramp_to: nothing to unload");
+            nu = stage_count(s->ramp_to, s->unload_to, s->ramp_step);
+        }
+        if (nl < 0 || nu < 0 || nl + nu + 1 > MAX_STAGES)
+            SCENE_ERR(given(s, "ramp_step") ? given(s, "ramp_step") : lr, "ramp_step = %g gives more than %d stages", s->ramp_step, MAX_STAGES);
+    }
+    /* the solver's options */
+    if (s->solver == LCE_FEM_FIRE && given(s, "damping")) SCENE_ERR(given(s, "damping"), "damping has no effect with solver = fire");
+    if (s->solver == LCE_FEM_DAMPED && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = damped");
+    if (!s->checkpoint && given(s, "checkpoint_every")) SCENE_ERR(given(s, "checkpoint_every"), "checkpoint_every has no effect with checkpoint = 0");
+    if (!s->log && given(s, "log_every")) SCENE_ERR(given(s, "log_every"), "log_every has no effect with log = 0");
+    if (!s->out[0]) {
+        const char *b = strrchr(s->name, '/'), *d;
+        size_t n;
+        b = b ? b + 1 : s->name;
+        d = strrchr(b, '.');
+        n = d && d > b ? (size_t)(d - b) : strlen(b);
+        if (n > 900) n = 900;
+        memcpy(s->out, b, n); s->out[n] = 0;
+        if (!s->out[0]) strcpy(s->out, "lce-fem");
+    }
+    return 0;
+}
+
+/* parse scene text (NUL-terminated, length n); 0, or -1 with "name:line: message" in err */
+static int scene_parse(scene_t *s, const char *text, size_t len, const char *name, char *err, size_t en)
+{
+    const char *p = text, *end = text + len;
+    int line = 0, ki;
+    char buf[2048], msg[512];
+    scene_default(s);
+    s->name = name;
+    if (strlen(text) != len) {
+        const char *z = text + strlen(text), *c;
+        for (c = text, line = 1; c < z; c++) line += *c == '\n';
+        SCENE_ERR(line, "NUL byte in the scene (not a text file)");
+    }
+    while (p < end) {
+        const char *e = memchr(p, '\n', (size_t)(end - p));
+        size_t n = e ? (size_t)(e - p) : (size_t)(end - p);
+        char *key, *val, *eq, *c;
+        line++;
+        if (n >= sizeof buf) SCENE_ERR(line, "line longer than %d characters", (int)sizeof buf - 1);
+        memcpy(buf, p, n); buf[n] = 0;
+        p += n + (e ? 1 : 0);
+        if ((c = strchr(buf, '#')) != NULL) *c = 0;
+        for (c = buf; *c; c++) if (*c == '\r' || *c == '\t') *c = ' ';
+        key = buf;
+        while (*key == ' ') key++;
+        if (!*key) continue;
+        eq = strchr(key, '=');
+        if (!eq) SCENE_ERR(line, "expected 'key = value', got '%.200s'", key);
+        *eq = 0; val = eq + 1;
+        for (c = eq - 1; c >= key && *c == ' '; c--) *c = 0;
+        while (*val == ' ') val++;
+        for (c = val + strlen(val) - 1; c >= val && *c == ' '; c--) *c = 0;
+        ki = key_index(key);
+        if (ki < 0) SCENE_ERR(line, "unknown key '%.200s' (lce-fem -h lists the keys)", key);
+        if (s->line[ki]) SCENE_ERR(line, "key '%.200s' repeated (first on line %d)", key, s->line[ki]);
+        if (!*val) SCENE_ERR(line, "key '%.200s' has no value", key);
+        if (key_parse(s, &keys[ki], val, msg, sizeof msg) != 0) SCENE_ERR(line, "%s", msg);
+        s->line[ki] = line;
+    }
+    return scene_resolve(s, line, err, en);
+}
+
+/* read a scene file; 0, or the exit status with a message in err */
+static int scene_load(scene_t *s, const char *path, char *err, size_t en)
+{
+    FILE *fp = fopen(path, "rb");
+    char *txt = NULL;
+    size_t n = 0, cap = 0;
+    int rc;
+    scene_default(s);
+    s->name = path;
+    if (!fp) { snprintf(err, en, "%s: cannot open: %s", path, strerror(errno)); return CLI_INPUT; }
+    for (;;) {
+        size_t got;
+        if (n + 4096 + 1 > cap) {
+            char *t;
+            if (cap >= (1u << 24)) { free(txt); fclose(fp); snprintf(err, en, "%s: larger than 16 MB: not a scene file", path); return CLI_INPUT; }
+            cap = cap ? 2 * cap : 8192;
+            t = (char *)realloc(txt, cap);
+            if (!t) { free(txt); fclose(fp); snprintf(err, en, "%s: out of memory", path); return CLI_FAIL; }
+            txt = t;
+        }
+        got = fread(txt + n, 1, cap - n - 1, fp);
+        n += got;
+        if (got == 0) break;
+    }
+    if (ferror(fp)) { rc = errno; free(txt); fclose(fp); snprintf(err, en, "%s: read error: %s", path, strerror(rc)); return CLI_INPUT; }
+    fclose(fp);
+    txt[n] = 0;
+    rc = scene_parse(s, txt, n, path, err, en) == 0 ? CLI_OK : CLI_INPUT;
+    free(txt);
+    return rc;
+}
+#undef SCENE_ERR
+
+static void usage_short(FILE *fp)
+{
+    fprintf(fp, "usage: lce-fem [-h] [-n] [-r] [-q] [-t N] SCENE   (-h: options and every scene key)\n");
+}
+
+static void usage(FILE *fp)
+{
+    const key_t *k;
+    char rng[160];
+    fprintf(fp,
+            "usage: lce-fem [-h] [-n] [-r] [-q] [-t N] SCENE\n"
+            "  Explicit tetrahedral finite elements for a slab Lx x Ly x Lz (-Lz < z < 0), periodic\n"
+            "  in x and y, clamped at z = -Lz, free (or clamped) at z = 0 (lce.h section 8).\n"
+            "  -h, --help        this help\n"
+            "  -n, --check       check the scene (keys, ranges, table, start checkpoint) and exit\n"
+            "  -r, --resume      resume from <out>.ckpt\n"
+            "  -t, --threads N   OpenMP threads (default: the scene's 'threads')\n"
+            "  -q, --quiet       no progress on stderr (default: the scene's 'progress')\n"
+            "  Ctrl-C writes <out>.ckpt and exits with 130; rerun with -r to continue.\n"
+            "  Exit status: 0 done, 1 bad scene, 2 usage, 3 failed element, non-finite result or I/O error,\n"
+            "  130 interrupted.\n\n"
+            "Scene file: one 'key = value' per line, '#' starts a comment; a key that would have no\n"
+            "effect (a ramp key without a ramp, a parameter the law does not have) is an error.\n"
+            "  %-18s %-22s %-24s %s\n", "key", "default", "range", "meaning");
+    for (k = keys; k->name; k++) {
+        key_range(k, rng, sizeof rng);
+        fprintf(fp, "  %-18s %-22s %-24s %s\n", k->name, k->def ? k->def : k->defdoc, rng, k->doc);
+    }
+    fprintf(fp, "\nOutputs (as the scene asks): <out>.log (trace and one line per stage),\n"
+                "  <out>_summary.txt, <out>_height.csv/.png (top surface z(x, y), colour bar),\n"
+                "  <out>_amplitude.svg (amplitude/thickness vs the ramped parameter),\n"
+                "  <out>.vtk or <out>_stageNNN.vtk (ParaView: J, energy density, director), <out>.ckpt.\n");
+}
+
+/* ==== the run =================================================================================== */
 static volatile int g_stop = 0;
 static void on_sigint(int sig)
 {
@@ -66,17 +499,20 @@ typedef struct stage_rec {
 #define EXTRA_HEAD 8
 
 typedef struct run {
-    lce_fem_scene_t sc;
+    scene_t sc;
     const char *scene_path;
     lce_fem_t fem;
+    int fem_ok;
     lce_material_t mat;
     lce_table_t *table;
+    lce_fem_solve_opts_t solve;
+    int method;            /* the current stage's lce_fem_method */
     double *params;        /* stage values */
     int nstages, nload;    /* stages, of which loading */
     int stage;             /* current stage */
     stage_rec *rec;
     int nrec;
-    long total_steps;      /* over all stages, including before a resume */
+    long total_steps;      /* over all finished stages, including before a resume */
     double t_start, elapsed_before, t_last_ckpt, t_last_prog, t_stage0;
     FILE *log;
     char path[1100];
@@ -84,17 +520,19 @@ typedef struct run {
     long steps_at_start;   /* total steps when this process started (for stop_after) */
     long prog_step;        /* step and log residual at the last progress line */
     double prog_lres;
+    double *hbuf;
+    int nonfinite;         /* the monitor saw a non-finite energy or residual */
 } run;
 
 static const char *param_name(const run *R)
 {
-    return R->sc.ramp == LCE_FEM_RAMP_F ? "f" : "lambda_s";
+    return R->sc.ramp == RAMP_F ? "f" : "lambda_s";
 }
 
 static void set_param(run *R, double v)
 {
-    if (R->sc.ramp == LCE_FEM_RAMP_F) R->mat.f = v;
-    else if (R->sc.ramp == LCE_FEM_RAMP_LAMBDA_S) R->mat.lambda_s = v;
+    if (R->sc.ramp == RAMP_F) R->mat.f = v;
+    else if (R->sc.ramp == RAMP_LAMBDA_S) R->mat.lambda_s = v;
 }
 
 static char *outp(run *R, const char *suffix)
@@ -116,12 +554,12 @@ static double amplitude_over_t(const run *R, double *hbuf)
 static lce_result save_ckpt(run *R, int mid_stage)
 {
     int n = EXTRA_HEAD + REC_N * R->nrec, i;
-    double *ex = (double *)malloc(n * sizeof(double));
+    double *ex = (double *)malloc((size_t)n * sizeof(double));
     lce_result r;
     if (!ex) return LCE_ERR_NOMEM;
     ex[0] = 1; ex[1] = R->stage; ex[2] = mid_stage; ex[3] = (double)R->total_steps;
     ex[4] = R->elapsed_before + (now_s() - R->t_start); ex[5] = R->nstages; ex[6] = R->nrec;
-    ex[7] = R->sc.solve.method; /* the stage's solver (auto picks it at the stage start) */
+    ex[7] = R->method; /* the stage's solver (auto picks it at the stage start) */
     for (i = 0; i < R->nrec; i++) memcpy(ex + EXTRA_HEAD + REC_N * i, &R->rec[i], REC_N * sizeof(double));
     r = lce_fem_save(outp(R, ".ckpt"), &R->fem, ex, n);
     free(ex);
@@ -137,17 +575,15 @@ static void fmt_time(char *b, size_t n, double s)
     else snprintf(b, n, "%dh%02dm", (int)(s / 3600), (int)fmod(s / 60, 60));
 }
 
-typedef struct mon_ctx { run *R; double *hbuf; } mon_ctx;
-
 static int monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
 {
-    mon_ctx *M = (mon_ctx *)ctx;
-    run *R = M->R;
+    run *R = (run *)ctx;
     double t = now_s();
     long tot = R->total_steps + fem->steps;
-    if (R->log && R->sc.log && fem->steps % R->sc.log_every == 0)
-        fprintf(R->log, "  %3d %10.6f %8ld %.12e %.4e %.4e %.6f\n", R->stage, R->params[R->stage],
-                fem->steps, st->energy, st->kinetic, st->fres, amplitude_over_t(R, M->hbuf));
+    if (!(st->energy - st->energy == 0) || !(st->fres - st->fres == 0)) { R->nonfinite = 1; return 1; }
+    if (R->log && fem->steps % R->sc.log_every == 0)
+        fprintf(R->log, "  %3d %10.6f %8ld %.12e %.4e %.4e %.6f\n", R->stage + 1, R->params[R->stage],
+                fem->steps, st->energy, st->kinetic, st->fres, amplitude_over_t(R, R->hbuf));
     if (R->sc.progress && t - R->t_last_prog > (R->tty ? 0.5 : 10.0)) {
         /* time left: the current stage from the decay rate of the residual towards ftol (or
            its step limit), the remaining stages from the mean cost of the finished ones */
@@ -157,9 +593,9 @@ static int monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
         if (R->prog_step >= 0 && fem->steps > R->prog_step && t > R->t_last_prog) {
             double rate = (lr - R->prog_lres) / (double)(fem->steps - R->prog_step), rem;
             sps = (double)(fem->steps - R->prog_step) / (t - R->t_last_prog);
-            rem = (double)(R->sc.solve.max_steps - fem->steps);
+            rem = (double)(R->sc.max_steps - fem->steps);
             if (rate < 0) {
-                double need = (lr - log(R->sc.solve.ftol)) / -rate;
+                double need = (lr - log(R->sc.ftol)) / -rate;
                 if (need < rem) rem = need > 0 ? need : 0;
             }
             cur_left = rem / sps;
@@ -180,70 +616,62 @@ static int monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
     return g_stop;
 }
 
-static void usage(FILE *fp)
-{
-    const lce_fem_scene_key_t *k = lce_fem_scene_keys();
-    fprintf(fp,
-            "usage: lce-fem [-h] [-r] [-t threads] scene-file\n"
-            "  Explicit tetrahedral finite elements for a slab Lx x Ly x Lz (-Lz < z < 0), periodic\n"
-            "  in x and y, clamped at z = -Lz, free (or clamped) at z = 0 (lce.h section 8).\n"
-            "  -h  this help   -r  resume from <out>.ckpt   -t N  OpenMP threads\n"
-            "  Ctrl-C writes <out>.ckpt and exits with 130; rerun with -r to continue.\n\n"
-            "Scene file: one 'key = value' per line, '#' starts a comment. Keys:\n");
-    for (; k->key; k++) fprintf(fp, "  %-18s %-22s %s\n", k->key, k->def, k->doc);
-    fprintf(fp, "\nOutputs (as the scene asks): <out>.log (trace and one line per stage),\n"
-                "  <out>_summary.txt, <out>_height.csv/.png (top surface z(x, y), colour bar),\n"
-                "  <out>_amplitude.svg (amplitude/thickness vs the ramped parameter),\n"
-                "  <out>.vtk or <out>_stageNNN.vtk (ParaView: J, energy density, director), <out>.ckpt.\n");
-}
-
 static double microstructure_fraction(run *R, double far_deg)
 {
     long t, nf = 0;
     double *dir, c = cos(far_deg * 3.14159265358979323846 / 180.0), nn = lce_v3_norm(R->mat.n0);
     if (!lce_law_has_director(&R->mat)) return -1;
-    dir = (double *)malloc(3 * R->fem.ntets * sizeof(double));
-    if (!dir) return -1;
-    lce_fem_element_fields(&R->fem, &R->mat, NULL, NULL, dir);
+    dir = (double *)malloc(3 * (size_t)R->fem.ntets * sizeof(double));
+    if (!dir) return -2;
+    if (lce_fem_element_fields(&R->fem, &R->mat, NULL, NULL, dir) != LCE_OK) { free(dir); return -2; }
     for (t = 0; t < R->fem.ntets; t++)
         if (fabs(lce_v3_dot(dir + 3 * t, R->mat.n0)) / nn < c) nf++;
     free(dir);
     return (double)nf / (double)R->fem.ntets;
 }
 
-static int write_outputs(run *R, double *hbuf, lce_fem_pattern_t *pat)
+static int write_fail(run *R)
+{
+    cli_err("cannot write %s: %s", R->path, strerror(errno ? errno : EIO));
+    return 1;
+}
+
+/* the final files; 0, or 1 after a message naming each file that could not be written */
+static int write_outputs(run *R)
 {
     int nx = R->fem.nx, ny = R->fem.ny, i, j, bad = 0;
+    double *hbuf = R->hbuf;
     if (R->sc.height) {
-        FILE *fp = fopen(outp(R, "_height.csv"), "w");
+        cli_file cf;
         double *img = (double *)malloc((size_t)nx * ny * sizeof(double));
         lce_fem_height(&R->fem, hbuf);
-        if (fp) {
-            fprintf(fp, "# top surface height z (reference z = 0) at reference (x, y); thickness %g\nx,y,z\n", R->fem.L[2]);
+        errno = 0;
+        if (cli_file_open(&cf, outp(R, "_height.csv")) == 0) {
+            fprintf(cf.fp, "# top surface height z (reference z = 0) at reference (x, y); thickness %g\nx,y,z\n", R->fem.L[2]);
             for (j = 0; j < ny; j++)
                 for (i = 0; i < nx; i++)
-                    fprintf(fp, "%.9g,%.9g,%.9e\n", i * R->fem.h[0], j * R->fem.h[1], hbuf[i + (long)nx * j]);
-            if (fclose(fp)) bad = 1;
-        } else bad = 1;
-        if (bad) fprintf(stderr, "lce-fem: cannot write %s\n", R->path);
-        if (img) {
+                    fprintf(cf.fp, "%.9g,%.9g,%.9e\n", i * R->fem.h[0], j * R->fem.h[1], hbuf[i + (long)nx * j]);
+            if (cli_file_commit(&cf) != 0) bad |= write_fail(R);
+        } else bad |= write_fail(R);
+        if (!img) { cli_err("out of memory for the height map"); bad = 1; }
+        else {
             int scale = 600 / (nx > ny ? nx : ny);
             if (scale < 1) scale = 1;
             for (j = 0; j < ny; j++) /* row 0 of the picture is the top: +y up */
                 for (i = 0; i < nx; i++) img[i + (long)nx * (ny - 1 - j)] = hbuf[i + (long)nx * j] / R->fem.L[2];
-            if (lce_png_write_field(outp(R, "_height.png"), nx, ny, img, 0, 0, scale) != LCE_OK) {
-                fprintf(stderr, "lce-fem: cannot write %s\n", R->path); bad = 1;
-            }
+            errno = 0;
+            if (lce_png_write_field(outp(R, "_height.png"), nx, ny, img, 0, 0, scale) != LCE_OK) bad |= write_fail(R);
             free(img);
         }
     }
     if (R->sc.svg && R->nrec > 0) {
-        double *x = (double *)malloc(2 * R->nrec * sizeof(double)), *y = x ? x + R->nrec : NULL;
+        double *x = (double *)malloc(2 * (size_t)R->nrec * sizeof(double)), *y = x ? x + R->nrec : NULL;
         lce_svg_series_t ser[2];
         lce_svg_plot_t pl;
-        int nl = 0, q, ns = 0;
+        int nl, q, ns;
         char title[256];
-        if (x) {
+        if (!x) { cli_err("out of memory for the amplitude plot"); bad = 1; }
+        else {
             for (q = 0; q < R->nrec; q++) { x[q] = R->rec[q].param; y[q] = R->rec[q].amp; }
             nl = R->nrec < R->nload ? R->nrec : R->nload;
             memset(ser, 0, sizeof ser);
@@ -259,18 +687,15 @@ static int write_outputs(run *R, double *hbuf, lce_fem_pattern_t *pat)
                      R->scene_path, lce_law_name(R->mat.law), nx, ny, R->fem.nz);
             pl.title = title; pl.xlabel = param_name(R); pl.ylabel = "amplitude / thickness";
             pl.series = ser; pl.nseries = ns;
-            if (lce_svg_plot_write(outp(R, "_amplitude.svg"), &pl) != LCE_OK) {
-                fprintf(stderr, "lce-fem: cannot write %s\n", R->path); bad = 1;
-            }
+            errno = 0;
+            if (lce_svg_plot_write(outp(R, "_amplitude.svg"), &pl) != LCE_OK) bad |= write_fail(R);
             free(x);
         }
     }
     if (R->sc.vtk) {
-        if (lce_fem_write_vtk(outp(R, ".vtk"), &R->fem, &R->mat) != LCE_OK) {
-            fprintf(stderr, "lce-fem: cannot write %s\n", R->path); bad = 1;
-        }
+        errno = 0;
+        if (lce_fem_write_vtk(outp(R, ".vtk"), &R->fem, &R->mat) != LCE_OK) bad |= write_fail(R);
     }
-    (void)pat;
     return bad;
 }
 
@@ -293,123 +718,202 @@ static void onset_report(const run *R, FILE *fp, const char *pre)
         }
 }
 
-int main(int argc, char **argv)
+static void summary_write(run *R, FILE *u, int full, const lce_fem_pattern_t *pat, double E, double frac)
 {
-    run Rr, *R = &Rr;
-    char err[1400];
-    int resume = 0, threads = -1, a, s, mid = 0, rc = 0;
-    double *hbuf = NULL, E = 0;
-    lce_result r;
-    lce_fem_pattern_t pat;
-    mon_ctx M;
-    memset(R, 0, sizeof *R);
-    for (a = 1; a < argc; a++) {
-        if (!strcmp(argv[a], "-h") || !strcmp(argv[a], "--help")) { usage(stdout); return 0; }
-        else if (!strcmp(argv[a], "-r") || !strcmp(argv[a], "--resume")) resume = 1;
-        else if (!strcmp(argv[a], "-t") && a + 1 < argc) threads = atoi(argv[++a]);
-        else if (argv[a][0] == '-') { fprintf(stderr, "lce-fem: unknown option '%s' (-h for help)\n", argv[a]); return 1; }
-        else if (!R->scene_path) R->scene_path = argv[a];
-        else { fprintf(stderr, "lce-fem: more than one scene file given\n"); return 1; }
-    }
-    if (!R->scene_path) { usage(stderr); return 1; }
-    r = lce_fem_scene_load(&R->sc, R->scene_path, err, sizeof err);
-    if (r != LCE_OK) { fprintf(stderr, "%s\n", err); return 2; }
-    if (threads >= 0) R->sc.threads = threads;
-#ifdef _OPENMP
-    if (R->sc.threads > 0) omp_set_num_threads(R->sc.threads);
-#endif
-    R->mat = R->sc.mat;
-    if (R->mat.law == LCE_LAW_R1 || R->mat.law == LCE_LAW_R2) {
-        lce_law_kind want = R->mat.law;
-        if (R->sc.ramp == LCE_FEM_RAMP_LAMBDA_S) {
-            fprintf(stderr, "%s: law %s has lambda_s fixed by its table: ramp f instead\n", R->scene_path, lce_law_name(want));
-            return 2;
+    int q;
+    double tt = R->elapsed_before + now_s() - R->t_start;
+    fprintf(u, "scene: %s\nlaw: %s  mu %g  bulk %g  alpha %g  n0 (%g %g %g)\n", R->scene_path,
+            lce_law_name(R->mat.law), R->mat.mu, R->mat.bulk, R->mat.alpha, R->mat.n0[0], R->mat.n0[1], R->mat.n0[2]);
+    fprintf(u, "mesh: %g x %g x %g, %d x %d x %d nodes, %ld tets, top %s\n", R->fem.L[0], R->fem.L[1],
+            R->fem.L[2], R->fem.nx, R->fem.ny, R->fem.nz, R->fem.ntets, R->fem.clamp_top ? "clamped" : "free");
+    fprintf(u, "final %s: %.6f\n", param_name(R), R->nrec ? R->rec[R->nrec - 1].param : 0);
+    fprintf(u, "amplitude/thickness: %.6f\n", pat->amplitude / R->fem.L[2]);
+    fprintf(u, "rms height/thickness: %.6f\n", pat->rms / R->fem.L[2]);
+    for (q = 0; q < 2; q++)
+        if (pat->mode[q].power > 0)
+            fprintf(u, "wave vector %d: (mx, my) = (%d, %d)  wavelength/thickness %.4f  angle to n0 %.2f deg  power %.3e\n",
+                    q + 1, pat->mode[q].mx, pat->mode[q].my, pat->mode[q].wavelength / R->fem.L[2],
+                    pat->mode[q].angle, pat->mode[q].power);
+    fprintf(u, "energy per reference volume: %.12e\n", E / (R->fem.L[0] * R->fem.L[1] * R->fem.L[2]));
+    if (frac >= 0) fprintf(u, "director microstructure: fraction of tets with director > %g deg from n0: %.4f\n", R->sc.director_far, frac);
+    onset_report(R, u, "");
+    fprintf(u, "stages: %d, steps: %ld, wall time: %.1f s\n", R->nrec, R->total_steps, tt);
+    for (q = 0; q < R->nrec && full; q++)
+        fprintf(u, "stage %3d %s %.6f amp/t %.6f E/V %.10e steps %.0f %s\n", q + 1, param_name(R), R->rec[q].param,
+                R->rec[q].amp, R->rec[q].epv, R->rec[q].steps, R->rec[q].conv ? "converged" : "not-converged");
+}
+
+/* the output prefix must name files in a directory: its directories are created (mkdir -p) and
+   must be directories; the prefix itself must not be an existing file or directory
+   ("out = /dev/null" would write /dev/null.log, ...). 0, or -1 after a message. */
+static int prepare_out(const run *R)
+{
+    const char *out = R->sc.out;
+    int ln = given(&R->sc, "out");
+    char where[1200];
+    size_t n = strlen(out);
+    if (ln) snprintf(where, sizeof where, "%s:%d: out = '%s'", R->scene_path, ln, out);
+    else snprintf(where, sizeof where, "%s: output prefix '%s' (from the scene name)", R->scene_path, out);
+    if (n == 0 || out[n - 1] == '/') { cli_err("%s: a prefix such as out/run1 is needed, not a directory", where); return -1; }
+#ifdef HAVE_POSIX
+    {
+        char dir[1100];
+        struct stat st;
+        size_t k;
+        memcpy(dir, out, n + 1);
+        for (k = 1; k < n; k++)
+            if (dir[k] == '/') {
+                dir[k] = '\0';
+                if (stat(dir, &st) == 0) {
+                    if (!S_ISDIR(st.st_mode)) { cli_err("%s: '%s' is not a directory", where, dir); return -1; }
+                } else if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+                    cli_err("%s: cannot create directory '%s': %s", where, dir, strerror(errno));
+                    return -1;
+                }
+                dir[k] = '/';
+            }
+        if (stat(out, &st) == 0) {
+            cli_err("%s: names an existing %s; out is a prefix of file names (e.g. out/run1)", where,
+                    S_ISDIR(st.st_mode) ? "directory" : "file");
+            return -1;
         }
-        r = lce_tab_load(&R->table, R->sc.table, err, sizeof err);
-        if (r != LCE_OK) { fprintf(stderr, "%s: table '%s': %s (%s)\n", R->scene_path, R->sc.table, lce_result_string(r), err); return 2; }
-        r = lce_tab_material(&R->mat, R->table, 0);
-        if (r != LCE_OK) { fprintf(stderr, "%s: table '%s': %s\n", R->scene_path, R->sc.table, lce_result_string(r)); return 2; }
-        if (R->mat.law != want)
-            fprintf(stderr, "lce-fem: note: table '%s' is of order %s; the scene said %s\n", R->sc.table,
-                    lce_law_name(R->mat.law), lce_law_name(want));
     }
-    /* stages */
-    if (R->sc.ramp == LCE_FEM_RAMP_NONE) {
+#endif
+    return 0;
+}
+
+/* stage values of the protocol */
+static int make_stages(run *R)
+{
+    const scene_t *s = &R->sc;
+    int q;
+    if (s->ramp == RAMP_NONE) {
         R->nstages = R->nload = 1;
         R->params = (double *)malloc(sizeof(double));
-        R->params[0] = R->sc.ramp == LCE_FEM_RAMP_F ? R->mat.f : R->mat.lambda_s;
+        if (!R->params) return -1;
+        R->params[0] = R->mat.lambda_s;
     } else {
-        double fr = R->sc.ramp_from, to = R->sc.ramp_to, st = R->sc.ramp_step;
-        int nl = (int)floor(fabs(to - fr) / st + 1e-9), nu = 0, q;
-        if (fabs(fr + (to > fr ? 1 : -1) * nl * st - to) > 1e-9 * st) nl++; /* end exactly at ramp_to */
-        if (R->sc.unload) {
-            nu = (int)floor(fabs(to - R->sc.unload_to) / st + 1e-9);
-            if (fabs(to - (to > R->sc.unload_to ? 1 : -1) * nu * st - R->sc.unload_to) > 1e-9 * st) nu++;
-        }
-        R->nload = nl + 1;
-        R->nstages = nl + 1 + nu;
-        R->params = (double *)malloc(R->nstages * sizeof(double));
+        double fr = s->ramp_from, to = s->ramp_to, st = s->ramp_step;
+        long nl = stage_count(fr, to, st), nu = s->unload ? stage_count(to, s->unload_to, st) : 0;
+        double dl = to > fr ? 1 : -1, du = s->unload_to > to ? 1 : -1;
+        if (nl < 1 || nu < 0 || nl + nu + 1 > MAX_STAGES) return -1; /* excluded by scene_resolve */
+        R->nload = (int)nl + 1;
+        R->nstages = (int)(nl + 1 + nu);
+        R->params = (double *)malloc((size_t)R->nstages * sizeof(double));
+        if (!R->params) return -1;
         for (q = 0; q <= nl; q++) {
-            double v = fr + (to > fr ? 1 : -1) * q * st;
-            R->params[q] = (to > fr ? v > to : v < to) || q == nl ? to : v;
+            double v = fr + dl * q * st;
+            R->params[q] = (dl > 0 ? v > to : v < to) || q == nl ? to : v;
         }
         for (q = 1; q <= nu; q++) {
-            double v = to + (R->sc.unload_to > to ? 1 : -1) * q * st;
-            R->params[nl + q] = (R->sc.unload_to > to ? v > R->sc.unload_to : v < R->sc.unload_to) || q == nu ? R->sc.unload_to : v;
+            double v = to + du * q * st;
+            R->params[nl + q] = (du > 0 ? v > s->unload_to : v < s->unload_to) || q == nu ? s->unload_to : v;
         }
     }
-    R->rec = (stage_rec *)calloc(R->nstages, sizeof(stage_rec));
-    r = lce_fem_create(&R->fem, &R->sc.mesh);
-    if (r != LCE_OK || !R->rec || !R->params) { fprintf(stderr, "lce-fem: cannot create the mesh: %s\n", lce_result_string(r)); return 3; }
-    hbuf = (double *)malloc((size_t)R->fem.nx * R->fem.ny * sizeof(double));
-    if (!hbuf) { fprintf(stderr, "lce-fem: out of memory\n"); return 3; }
-    R->tty = 0;
-#if defined(__unix__) || defined(__APPLE__)
-    R->tty = isatty(2);
-#endif
-    R->t_start = now_s(); R->t_last_ckpt = R->t_start; R->t_last_prog = 0;
-    if (resume) {
-        double ex[EXTRA_HEAD];
-        int nex = 0;
-        double *all;
-        r = lce_fem_load(outp(R, ".ckpt"), &R->fem, ex, EXTRA_HEAD, &nex);
-        if (r != LCE_OK || nex < EXTRA_HEAD || ex[0] != 1 || (int)ex[5] != R->nstages) {
-            fprintf(stderr, "lce-fem: cannot resume from %s: %s\n", R->path,
-                    r != LCE_OK ? lce_result_string(r) : "written by a different scene/protocol");
-            return 3;
+    R->rec = (stage_rec *)calloc((size_t)R->nstages, sizeof(stage_rec));
+    return R->rec ? 0 : -1;
+}
+
+/* the material from the scene (and its table); 0, or an exit status after a message */
+static int make_material(run *R)
+{
+    scene_t *s = &R->sc;
+    const char *what = NULL;
+    char err[600];
+    lce_result r;
+    R->mat = lce_material_default((lce_law_kind)s->law);
+    R->mat.mu = s->mu; R->mat.bulk = s->bulk; R->mat.lambda_s = s->lambda_s; R->mat.alpha = s->alpha;
+    R->mat.f = s->f;
+    memcpy(R->mat.n0, s->n0, sizeof s->n0);
+    if (s->law == LCE_LAW_R1 || s->law == LCE_LAW_R2) {
+        int lt = given(s, "table");
+        r = lce_tab_load(&R->table, s->table, err, sizeof err);
+        if (r != LCE_OK) { cli_err("%s:%d: table '%s': %s", R->scene_path, lt, s->table, err[0] ? err : lce_result_string(r)); return CLI_INPUT; }
+        r = lce_tab_material(&R->mat, R->table, 0);
+        if (r != LCE_OK) { cli_err("%s:%d: table '%s': %s", R->scene_path, lt, s->table, lce_result_string(r)); return CLI_INPUT; }
+        if ((int)R->mat.law != s->law) {
+            cli_err("%s:%d: law = %s, but table '%s' is of order %s", R->scene_path, given(s, "law"),
+                    choice_name(ch_law, s->law), s->table, lce_law_name(R->mat.law));
+            return CLI_INPUT;
         }
-        all = (double *)malloc(nex * sizeof(double));
-        lce_fem_load(R->path, &R->fem, all, nex, &nex);
-        R->stage = (int)ex[1]; mid = (int)ex[2]; R->total_steps = (long)ex[3];
-        R->elapsed_before = ex[4]; R->nrec = (int)ex[6];
-        R->sc.solve.method = ex[7] == LCE_FEM_FIRE ? LCE_FEM_FIRE : LCE_FEM_DAMPED;
-        for (a = 0; a < R->nrec && a < R->nstages; a++) memcpy(&R->rec[a], all + EXTRA_HEAD + REC_N * a, REC_N * sizeof(double));
-        free(all);
-        if (R->stage >= R->nstages) fprintf(stderr, "lce-fem: %s: the run was complete; writing its outputs again\n", R->path);
-        else fprintf(stderr, "lce-fem: resuming %s at stage %d/%d%s\n", R->path, R->stage + 1, R->nstages, mid ? " (mid-stage)" : "");
-    } else if (R->sc.start[0]) {
-        r = lce_fem_load(R->sc.start, &R->fem, NULL, 0, NULL);
-        if (r != LCE_OK) { fprintf(stderr, "%s: start checkpoint '%s': %s (mesh must match)\n", R->scene_path, R->sc.start, lce_result_string(r)); return 3; }
-        lce_fem_solver_reset(&R->fem);
+        /* the table fixes lambda_s and alpha: a different value in the scene is an error */
+        if (given(s, "lambda_s") && fabs(s->lambda_s - R->mat.lambda_s) > 1e-12 * R->mat.lambda_s) {
+            cli_err("%s:%d: lambda_s = %g, but table '%s' was built for lambda_s = %g", R->scene_path,
+                    given(s, "lambda_s"), s->lambda_s, s->table, R->mat.lambda_s);
+            return CLI_INPUT;
+        }
+        if (given(s, "alpha") && fabs(s->alpha - R->mat.alpha) > 1e-12 * (R->mat.alpha > 1 ? R->mat.alpha : 1)) {
+            cli_err("%s:%d: alpha = %g, but table '%s' was built for alpha = %g", R->scene_path,
+                    given(s, "alpha"), s->alpha, s->table, R->mat.alpha);
+            return CLI_INPUT;
+        }
     }
-    make_parent_dirs(R->sc.out);
-    if (R->sc.log) {
-        R->log = fopen(outp(R, ".log"), resume ? "a" : "w");
-        if (!R->log) { fprintf(stderr, "lce-fem: cannot write %s\n", R->path); return 3; }
-        fprintf(R->log, "# lce-fem %s %s: law %s mu %g bulk %g alpha %g f %g, mesh %dx%dx%d (%ld tets), %s top, solver %s\n",
-                resume ? "resume" : "run", R->scene_path, lce_law_name(R->mat.law), R->mat.mu, R->mat.bulk,
-                R->mat.alpha, R->mat.f, R->fem.nx, R->fem.ny, R->fem.nz, R->fem.ntets,
-                R->fem.clamp_top ? "clamped" : "free", R->sc.solver_auto ? "auto" : R->sc.solve.method == LCE_FEM_FIRE ? "fire" : "damped");
-        fprintf(R->log, "# trace:  stage %s step energy kinetic max_force/(mu h^2) amplitude/thickness\n", param_name(R));
+    if (lce_material_check(&R->mat, &what) != LCE_OK) { /* the key table's ranges should exclude this */
+        cli_err("%s: material: %s", R->scene_path, what ? what : "invalid");
+        return CLI_INPUT;
     }
-    signal(SIGINT, on_sigint);
-    R->steps_at_start = R->total_steps + R->fem.steps;
-    M.R = R; M.hbuf = hbuf;
-    R->sc.solve.stop = &g_stop;
-    R->sc.solve.monitor = monitor;
-    R->sc.solve.monitor_ctx = &M;
-    R->sc.solve.monitor_every = R->sc.log_every < 100 ? R->sc.log_every : 100;
-    if (R->sc.solve.monitor_every < 1) R->sc.solve.monitor_every = 1;
+    return CLI_OK;
+}
+
+/* every number of the stage must be finite (a scene with mu = 1e300 overflows the energy) */
+static int stage_finite(const lce_fem_stats_t *st, double amp)
+{
+    return st->energy - st->energy == 0 && st->fres - st->fres == 0 && amp - amp == 0;
+}
+
+static void nonfinite_msg(const run *R, int stage)
+{
+    const scene_t *s = &R->sc;
+    cli_err("%s: stage %d: the energy or the forces are not finite (mu = %g, bulk = %g, lengths %g x %g x %g%s): "
+            "the scene's numbers are outside what double precision can represent",
+            R->scene_path, stage + 1, s->mu, s->bulk, s->L[0], s->L[1], s->L[2],
+            given(s, "mu") ? "" : "; mu is the default 1");
+}
+
+static void run_free(run *R)
+{
+    if (R->log) fclose(R->log);
+    R->log = NULL;
+    free(R->hbuf); free(R->params); free(R->rec);
+    R->hbuf = NULL; R->params = NULL; R->rec = NULL;
+    if (R->fem_ok) lce_fem_free(&R->fem);
+    R->fem_ok = 0;
+    if (R->table) lce_tab_free(R->table);
+    R->table = NULL;
+}
+
+/* resume: restore the protocol state saved with the checkpoint; 0, or an exit status */
+static int resume_from(run *R, int *mid)
+{
+    double ex[EXTRA_HEAD], *all;
+    int nex = 0, a;
+    lce_result r = lce_fem_load(outp(R, ".ckpt"), &R->fem, ex, EXTRA_HEAD, &nex);
+    if (r != LCE_OK || nex < EXTRA_HEAD || ex[0] != 1 || ex[5] != R->nstages || !(ex[1] >= 0 && ex[1] <= R->nstages) ||
+        !(ex[6] >= 0 && ex[6] <= R->nstages) || nex != EXTRA_HEAD + REC_N * (int)ex[6]) {
+        cli_err("cannot resume from %s: %s", R->path,
+                r == LCE_ERR_IO ? strerror(errno ? errno : ENOENT) : r != LCE_OK ? lce_result_string(r) : "written by a different scene/protocol");
+        return r == LCE_ERR_IO ? CLI_FAIL : CLI_INPUT;
+    }
+    all = (double *)malloc((size_t)nex * sizeof(double));
+    if (!all) { cli_err("out of memory"); return CLI_FAIL; }
+    r = lce_fem_load(R->path, &R->fem, all, nex, &nex);
+    if (r != LCE_OK) { free(all); cli_err("cannot resume from %s: %s", R->path, lce_result_string(r)); return CLI_FAIL; }
+    R->stage = (int)ex[1]; *mid = ex[2] != 0; R->total_steps = (long)ex[3];
+    R->elapsed_before = ex[4]; R->nrec = (int)ex[6];
+    R->method = ex[7] == LCE_FEM_FIRE ? LCE_FEM_FIRE : LCE_FEM_DAMPED;
+    for (a = 0; a < R->nrec; a++) memcpy(&R->rec[a], all + EXTRA_HEAD + REC_N * a, REC_N * sizeof(double));
+    free(all);
+    if (R->stage >= R->nstages) fprintf(stderr, "lce-fem: %s: the run was complete; writing its outputs again\n", R->path);
+    else fprintf(stderr, "lce-fem: resuming %s at stage %d/%d%s\n", R->path, R->stage + 1, R->nstages, *mid ? " (mid-stage)" : "");
+    return CLI_OK;
+}
+
+/* run the stages from R->stage; CLI_OK, or an exit status after a message */
+static int run_stages(run *R, int mid)
+{
+    int s;
+    lce_result r;
+    lce_fem_pattern_t pat;
     for (s = R->stage; s < R->nstages; s++) {
         lce_fem_stats_t st;
         double t0 = now_s(), ampt;
@@ -421,32 +925,35 @@ int main(int argc, char **argv)
             lce_fem_solver_reset(&R->fem);
             if (R->sc.noise > 0 && (s == 0 || (R->sc.noise_each_stage && s < R->nload))) {
                 lce_rng_t rng;
-                lce_rng_split(&rng, R->sc.seed, (uint64_t)s);
+                lce_rng_split(&rng, (uint64_t)R->sc.seed, (uint64_t)s);
                 lce_fem_perturb(&R->fem, R->sc.noise * R->fem.h[2], &rng);
             }
+            /* auto: FIRE grows patterns out of a flat state fastest, damped dynamics converges
+               patterned states far faster (make bench) */
+            R->method = R->sc.solver != SOLVER_AUTO ? R->sc.solver
+                        : amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold ? LCE_FEM_FIRE : LCE_FEM_DAMPED;
         }
-        if (R->sc.solver_auto && !mid) /* FIRE grows patterns out of a flat state fastest, damped dynamics
-                                  converges patterned states far faster (make bench) */
-            R->sc.solve.method = amplitude_over_t(R, hbuf) <= R->sc.pattern_threshold ? LCE_FEM_FIRE : LCE_FEM_DAMPED;
+        /* the stage's step budget counts from its start: a resumed stage keeps what is left */
+        R->solve.method = (lce_fem_method)R->method;
+        R->solve.max_steps = R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
         mid = 0;
-        r = lce_fem_relax(&R->fem, &R->mat, &R->sc.solve, &st);
+        r = lce_fem_relax(&R->fem, &R->mat, &R->solve, &st);
         if (R->sc.progress && R->tty) fprintf(stderr, "\n");
+        if (r == LCE_ERR_INTERRUPTED && R->nonfinite) { nonfinite_msg(R, s); return CLI_FAIL; }
         if (r == LCE_ERR_INTERRUPTED) {
-            R->total_steps += 0; /* the stage's steps are in fem.steps (saved) */
-            if (R->sc.checkpoint || 1) {
-                lce_result w = save_ckpt(R, 1);
-                fprintf(stderr, "lce-fem: interrupted at stage %d/%d (%s = %.4f, step %ld); %s %s; resume with: lce-fem -r %s\n",
-                        s + 1, R->nstages, param_name(R), R->params[s], R->fem.steps,
-                        w == LCE_OK ? "checkpoint written to" : "COULD NOT WRITE", R->path, R->scene_path);
-            }
-            if (R->log) { fprintf(R->log, "# interrupted at stage %d step %ld\n", s, R->fem.steps); fclose(R->log); }
-            return 130;
+            lce_result w = save_ckpt(R, 1);
+            cli_err("interrupted at stage %d/%d (%s = %.4f, step %ld); %s %s; resume with: lce-fem -r %s",
+                    s + 1, R->nstages, param_name(R), R->params[s], R->fem.steps,
+                    w == LCE_OK ? "checkpoint written to" : "COULD NOT WRITE", R->path, R->scene_path);
+            if (R->log) fprintf(R->log, "# interrupted at stage %d step %ld\n", s + 1, R->fem.steps);
+            return w == LCE_OK ? CLI_INTERRUPTED : CLI_FAIL;
         }
         if (r == LCE_ERR_INVERTED || r == LCE_ERR_NAN || r == LCE_ERR_RANGE) {
             const lce_fem_failure_t *fl = &R->fem.fail;
             lce_result w = save_ckpt(R, 1);
-            fprintf(stderr, "lce-fem: stage %d (%s = %.4f) step %ld: element %ld (cuboid %d,%d,%d; nodes %d %d %d %d) failed: %s, J = %.6g\n"
-                            "  %s written to %s%s\n",
+            if (r == LCE_ERR_NAN && R->fem.steps == 0) { nonfinite_msg(R, s); return CLI_FAIL; }
+            cli_err("stage %d (%s = %.4f) step %ld: element %ld (cuboid %d,%d,%d; nodes %d %d %d %d) failed: %s, J = %.6g\n"
+                    "  %s written to %s%s",
                     s + 1, param_name(R), R->params[s], R->fem.steps, fl->tet, fl->cell[0], fl->cell[1], fl->cell[2],
                     fl->node[0], fl->node[1], fl->node[2], fl->node[3], lce_result_string(fl->why), fl->J,
                     R->fem.steps > 0 ? "last good state" : "the starting state (it fails already: no earlier state)",
@@ -454,15 +961,16 @@ int main(int argc, char **argv)
             if (lce_fem_write_vtk(outp(R, "_fail.vtk"), &R->fem, &R->mat) == LCE_OK)
                 fprintf(stderr, "  and %s (ParaView)\n", R->path);
             fprintf(stderr, "  try a smaller dt_factor, a smaller ramp_step, or solver = damped\n");
-            if (R->log) { fprintf(R->log, "# FAILED at stage %d step %ld: element %ld %s J=%g\n", s, R->fem.steps, fl->tet, lce_result_string(fl->why), fl->J); fclose(R->log); }
-            return 3;
+            if (R->log) fprintf(R->log, "# FAILED at stage %d step %ld: element %ld %s J=%g\n", s + 1, R->fem.steps, fl->tet, lce_result_string(fl->why), fl->J);
+            return CLI_FAIL;
         }
         if (r != LCE_OK && r != LCE_ERR_NOCONV) {
-            fprintf(stderr, "lce-fem: stage %d: %s\n", s + 1, lce_result_string(r));
-            return 3;
+            cli_err("stage %d: %s", s + 1, lce_result_string(r));
+            return CLI_FAIL;
         }
+        ampt = amplitude_over_t(R, R->hbuf);
+        if (!stage_finite(&st, ampt)) { nonfinite_msg(R, s); return CLI_FAIL; }
         R->total_steps += R->fem.steps;
-        ampt = amplitude_over_t(R, hbuf);
         R->rec[R->nrec].param = R->params[s];
         R->rec[R->nrec].amp = ampt;
         R->rec[R->nrec].epv = st.energy / (R->fem.L[0] * R->fem.L[1] * R->fem.L[2]);
@@ -470,74 +978,178 @@ int main(int argc, char **argv)
         R->rec[R->nrec].conv = r == LCE_OK;
         R->rec[R->nrec].fres = st.fres;
         R->nrec++;
-        lce_fem_pattern(&pat, hbuf, R->fem.nx, R->fem.ny, R->fem.L[0], R->fem.L[1], R->mat.n0);
+        if (lce_fem_pattern(&pat, R->hbuf, R->fem.nx, R->fem.ny, R->fem.L[0], R->fem.L[1], R->mat.n0) != LCE_OK) {
+            cli_err("out of memory (surface pattern)");
+            return CLI_FAIL;
+        }
         if (R->log) {
             fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs\n",
-                    s, param_name(R), R->params[s], R->sc.solve.method == LCE_FEM_FIRE ? "fire" : "damped",
+                    s + 1, param_name(R), R->params[s], choice_name(ch_solver, R->method),
                     r == LCE_OK ? "converged" : "NOT-CONVERGED", R->fem.steps,
                     R->rec[R->nrec - 1].epv, ampt, st.fres, pat.mode[0].wavelength / R->fem.L[2], pat.mode[0].angle,
                     pat.mode[0].mx, pat.mode[0].my, now_s() - t0);
             fflush(R->log);
         }
         if (r == LCE_ERR_NOCONV)
-            fprintf(stderr, "lce-fem: stage %d (%s = %.4f) not converged in %ld steps (res %.2e)\n", s + 1,
-                    param_name(R), R->params[s], R->fem.steps, st.fres);
+            fprintf(stderr, "lce-fem: stage %d (%s = %.4f) not converged in %ld steps (res %.2e; max_steps = %ld)\n", s + 1,
+                    param_name(R), R->params[s], R->fem.steps, st.fres, R->sc.max_steps);
         if (R->sc.vtk == 2) {
             char suf[32];
-            snprintf(suf, sizeof suf, "_stage%03d.vtk", s);
-            if (lce_fem_write_vtk(outp(R, suf), &R->fem, &R->mat) != LCE_OK) fprintf(stderr, "lce-fem: cannot write %s\n", R->path);
+            snprintf(suf, sizeof suf, "_stage%03d.vtk", s + 1);
+            errno = 0;
+            if (lce_fem_write_vtk(outp(R, suf), &R->fem, &R->mat) != LCE_OK) { write_fail(R); return CLI_FAIL; }
         }
         R->stage = s + 1;
         if (R->sc.checkpoint) {
             lce_fem_solver_reset(&R->fem); /* the next stage starts from rest */
-            if (save_ckpt(R, 0) != LCE_OK) fprintf(stderr, "lce-fem: cannot write %s\n", R->path);
+            errno = 0;
+            if (save_ckpt(R, 0) != LCE_OK) { write_fail(R); return CLI_FAIL; }
         }
         if (g_stop) {
-            save_ckpt(R, 0);
-            fprintf(stderr, "lce-fem: interrupted after stage %d; checkpoint %s; resume with -r\n", s + 1, R->path);
-            return 130;
+            errno = 0;
+            if (save_ckpt(R, 0) != LCE_OK) { write_fail(R); return CLI_FAIL; }
+            cli_err("interrupted after stage %d; checkpoint %s; resume with -r", s + 1, R->path);
+            return CLI_INTERRUPTED;
         }
     }
-    /* final outputs */
-    lce_fem_forces(&R->fem, &R->mat, R->fem.u, NULL, &E);
-    amplitude_over_t(R, hbuf);
-    lce_fem_pattern(&pat, hbuf, R->fem.nx, R->fem.ny, R->fem.L[0], R->fem.L[1], R->mat.n0);
-    rc = write_outputs(R, hbuf, &pat) ? 3 : 0;
+    return CLI_OK;
+}
+
+static int finish(run *R)
+{
+    double E = 0, frac = -1;
+    lce_fem_pattern_t pat;
+    int rc = CLI_OK;
+    if (lce_fem_forces(&R->fem, &R->mat, R->fem.u, NULL, &E) != LCE_OK || !(E - E == 0)) { nonfinite_msg(R, R->nstages - 1); return CLI_FAIL; }
+    amplitude_over_t(R, R->hbuf);
+    if (lce_fem_pattern(&pat, R->hbuf, R->fem.nx, R->fem.ny, R->fem.L[0], R->fem.L[1], R->mat.n0) != LCE_OK) {
+        cli_err("out of memory (surface pattern)");
+        return CLI_FAIL;
+    }
+    if (write_outputs(R)) rc = CLI_FAIL;
+    if (lce_law_has_director(&R->mat)) frac = microstructure_fraction(R, R->sc.director_far);
+    if (frac < -1.5) { cli_err("out of memory (director fields)"); rc = CLI_FAIL; frac = -1; }
+    summary_write(R, stdout, 0, &pat, E, frac);
+    if (R->sc.summary) {
+        cli_file cf;
+        errno = 0;
+        if (cli_file_open(&cf, outp(R, "_summary.txt")) != 0) rc = write_fail(R) ? CLI_FAIL : rc;
+        else {
+            summary_write(R, cf.fp, 1, &pat, E, frac);
+            if (cli_file_commit(&cf) != 0) rc = write_fail(R) ? CLI_FAIL : rc;
+        }
+    }
+    if (R->log) {
+        onset_report(R, R->log, "# ");
+        errno = 0;
+        if (cli_close(R->log) != 0) { outp(R, ".log"); rc = write_fail(R) ? CLI_FAIL : rc; }
+        R->log = NULL;
+    }
+    if (fflush(stdout) != 0 || ferror(stdout)) { cli_err("cannot write the summary to stdout: %s", strerror(errno)); rc = CLI_FAIL; }
+    return rc;
+}
+
+static int fem_main(run *R, int argc, char **argv)
+{
+    char err[1400];
+    int resume = 0, threads = -1, quiet = 0, check = 0, a, mid = 0, rc;
+    lce_result r;
+    if (argc < 2) { usage_short(stderr); return CLI_USAGE; }
+    for (a = 1; a < argc; a++) {
+        const char *o = argv[a], *v;
+        if (cli_is(o, "--help", "-h")) { usage(stdout); return CLI_OK; }
+        else if (cli_is(o, "--resume", "-r")) resume = 1;
+        else if (cli_is(o, "--quiet", "-q")) quiet = 1;
+        else if (cli_is(o, "--check", "-n")) check = 1;
+        else if (cli_is(o, "--threads", "-t")) {
+            if (!(v = cli_value(argc, argv, &a))) return CLI_USAGE;
+            if (!cli_int(v, 0, 1024, &threads)) { cli_err("--threads '%s': expected an integer in [0, 1024]", v); return CLI_USAGE; }
+        } else if (o[0] == '-' && o[1]) return cli_unknown(o);
+        else if (!R->scene_path) R->scene_path = o;
+        else { cli_err("more than one scene file given ('%s', '%s')", R->scene_path, o); return CLI_USAGE; }
+    }
+    if (!R->scene_path) { cli_err("no scene file given"); usage_short(stderr); return CLI_USAGE; }
+    rc = scene_load(&R->sc, R->scene_path, err, sizeof err);
+    if (rc != CLI_OK) { cli_err("%s", err); return rc; }
+    if (threads >= 0) R->sc.threads = threads;
+    if (quiet) R->sc.progress = 0;
+#ifdef _OPENMP
+    if (R->sc.threads > 0) omp_set_num_threads(R->sc.threads);
+#endif
+    if ((rc = make_material(R)) != CLI_OK) return rc;
+    if (make_stages(R) != 0) { cli_err("out of memory (stages)"); return CLI_FAIL; }
     {
-        double frac = -1, tt = R->elapsed_before + now_s() - R->t_start;
-        FILE *fp = R->sc.summary ? fopen(outp(R, "_summary.txt"), "w") : NULL;
-        FILE *outs[2];
-        int q, o;
-        if (lce_law_has_director(&R->mat)) frac = microstructure_fraction(R, R->sc.director_far);
-        outs[0] = stdout; outs[1] = fp;
-        for (o = 0; o < 2; o++) {
-            FILE *u = outs[o];
-            if (!u) continue;
-            fprintf(u, "scene: %s\nlaw: %s  mu %g  bulk %g  alpha %g  n0 (%g %g %g)\n", R->scene_path,
-                    lce_law_name(R->mat.law), R->mat.mu, R->mat.bulk, R->mat.alpha, R->mat.n0[0], R->mat.n0[1], R->mat.n0[2]);
-            fprintf(u, "mesh: %g x %g x %g, %d x %d x %d nodes, %ld tets, top %s\n", R->fem.L[0], R->fem.L[1],
-                    R->fem.L[2], R->fem.nx, R->fem.ny, R->fem.nz, R->fem.ntets, R->fem.clamp_top ? "clamped" : "free");
-            fprintf(u, "final %s: %.6f\n", param_name(R), R->nrec ? R->rec[R->nrec - 1].param : 0);
-            fprintf(u, "amplitude/thickness: %.6f\n", pat.amplitude / R->fem.L[2]);
-            fprintf(u, "rms height/thickness: %.6f\n", pat.rms / R->fem.L[2]);
-            for (q = 0; q < 2; q++)
-                if (pat.mode[q].power > 0)
-                    fprintf(u, "wave vector %d: (mx, my) = (%d, %d)  wavelength/thickness %.4f  angle to n0 %.2f deg  power %.3e\n",
-                            q + 1, pat.mode[q].mx, pat.mode[q].my, pat.mode[q].wavelength / R->fem.L[2],
-                            pat.mode[q].angle, pat.mode[q].power);
-            fprintf(u, "energy per reference volume: %.12e\n", E / (R->fem.L[0] * R->fem.L[1] * R->fem.L[2]));
-            if (frac >= 0) fprintf(u, "director microstructure: fraction of tets with director > %g deg from n0: %.4f\n", R->sc.director_far, frac);
-            onset_report(R, u, "");
-            fprintf(u, "stages: %d, steps: %ld, wall time: %.1f s\n", R->nrec, R->total_steps, tt);
-            for (q = 0; q < R->nrec && o == 1; q++)
-                fprintf(u, "stage %3d %s %.6f amp/t %.6f E/V %.10e steps %.0f %s\n", q, param_name(R), R->rec[q].param,
-                        R->rec[q].amp, R->rec[q].epv, R->rec[q].steps, R->rec[q].conv ? "converged" : "not-converged");
-        }
-        if (fp) fclose(fp);
-        if (R->log) { onset_report(R, R->log, "# "); fclose(R->log); }
+        lce_fem_mesh_opts_t mo = lce_fem_mesh_opts_default();
+        memcpy(mo.L, R->sc.L, sizeof mo.L);
+        memcpy(mo.n, R->sc.n, sizeof mo.n);
+        mo.clamp_top = R->sc.top; mo.split = R->sc.split; mo.volumetric = R->sc.volumetric;
+        r = lce_fem_create(&R->fem, &mo);
+        if (r != LCE_OK) { cli_err("cannot create the %d x %d x %d mesh: %s", mo.n[0], mo.n[1], mo.n[2], lce_result_string(r)); return CLI_FAIL; }
+        R->fem_ok = 1;
     }
-    free(hbuf); free(R->params); free(R->rec);
-    lce_fem_free(&R->fem);
-    if (R->table) lce_tab_free(R->table);
+    R->hbuf = (double *)malloc((size_t)R->fem.nx * R->fem.ny * sizeof(double));
+    if (!R->hbuf) { cli_err("out of memory"); return CLI_FAIL; }
+    R->solve = lce_fem_solve_opts_default();
+    R->solve.rho = R->sc.rho; R->solve.dt_factor = R->sc.dt_factor; R->solve.damping = R->sc.damping;
+    R->solve.ftol = R->sc.ftol; R->solve.ketol = R->sc.ketol; R->solve.fire_dtmax = R->sc.fire_dtmax;
+    /* the reference state's energy must be finite (mu = 1e300 overflows before any step) */
+    {
+        double E0 = 0;
+        set_param(R, R->params[0]);
+        r = lce_fem_forces(&R->fem, &R->mat, R->fem.u, NULL, &E0);
+        if ((r != LCE_OK && r != LCE_ERR_INVERTED) || !(E0 - E0 == 0) || !(lce_fem_dt_stable(&R->fem, &R->mat, R->sc.rho, R->sc.dt_factor) > 0)) {
+            nonfinite_msg(R, 0);
+            return CLI_INPUT;
+        }
+    }
+    R->tty = 0;
+#ifdef HAVE_POSIX
+    R->tty = isatty(2);
+#endif
+    R->t_start = now_s(); R->t_last_ckpt = R->t_start; R->t_last_prog = 0;
+    if (resume) {
+        if ((rc = resume_from(R, &mid)) != CLI_OK) return rc;
+    } else if (R->sc.start[0]) {
+        r = lce_fem_load(R->sc.start, &R->fem, NULL, 0, NULL);
+        if (r != LCE_OK) {
+            cli_err("%s:%d: start checkpoint '%s': %s", R->scene_path, given(&R->sc, "start"), R->sc.start,
+                    r == LCE_ERR_IO ? strerror(errno ? errno : ENOENT) : "not a checkpoint of this mesh");
+            return CLI_INPUT;
+        }
+        lce_fem_solver_reset(&R->fem);
+    }
+    if (check) {
+        printf("%s: scene ok: law %s, %d x %d x %d nodes, %d stage%s\n", R->scene_path, lce_law_name(R->mat.law),
+               R->sc.n[0], R->sc.n[1], R->sc.n[2], R->nstages, R->nstages == 1 ? "" : "s");
+        return CLI_OK;
+    }
+    if (prepare_out(R) != 0) return CLI_INPUT;
+    if (R->sc.log) {
+        R->log = fopen(outp(R, ".log"), resume ? "a" : "w");
+        if (!R->log) { write_fail(R); return CLI_FAIL; }
+        fprintf(R->log, "# lce-fem %s %s: law %s mu %g bulk %g alpha %g f %g, mesh %dx%dx%d (%ld tets), %s top, solver %s\n",
+                resume ? "resume" : "run", R->scene_path, lce_law_name(R->mat.law), R->mat.mu, R->mat.bulk,
+                R->mat.alpha, R->mat.f, R->fem.nx, R->fem.ny, R->fem.nz, R->fem.ntets,
+                R->fem.clamp_top ? "clamped" : "free", choice_name(ch_solver, R->sc.solver));
+        fprintf(R->log, "# trace:  stage %s step energy kinetic max_force/(mu h^2) amplitude/thickness\n", param_name(R));
+    }
+    signal(SIGINT, on_sigint);
+    R->steps_at_start = R->total_steps + R->fem.steps;
+    R->solve.stop = &g_stop;
+    R->solve.monitor = monitor;
+    R->solve.monitor_ctx = R;
+    R->solve.monitor_every = R->sc.log_every < 100 ? R->sc.log_every : 100;
+    rc = run_stages(R, mid);
+    if (rc != CLI_OK) return rc;
+    return finish(R);
+}
+
+int main(int argc, char **argv)
+{
+    static run Rr;
+    int rc;
+    cli_prog = "lce-fem";
+    rc = fem_main(&Rr, argc, argv);
+    run_free(&Rr);
     return rc;
 }

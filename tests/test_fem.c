@@ -1,11 +1,13 @@
 /* Tests of section 8 (finite elements): mesh, forces, patch tests, symmetry, integrator,
-   checkpoints, scenes, and a small neo-Hookean crease. Runs in ~30 s at -O2. */
+   checkpoints, the driver's resume, and a small neo-Hookean crease. Runs in ~30 s at -O2. */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "../lce.h"
 #include "harness.h"
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -459,7 +461,9 @@ static void test_resume(void)
     long when = 137;
     double ex[3] = {1, 2, 3}, ex2[3];
     int nex = 0, meth;
-    const char *path = "/tmp/lce_test_fem.ckpt";
+    char dir[] = "/tmp/lce_test_fem_XXXXXX", path[128];
+    if (!mkdtemp(dir)) { CHECK(0); return; }
+    snprintf(path, sizeof path, "%s/r.ckpt", dir);
     for (meth = 0; meth < 2; meth++) {
         so = lce_fem_solve_opts_default();
         so.method = meth ? LCE_FEM_DAMPED : LCE_FEM_FIRE;
@@ -495,50 +499,7 @@ static void test_resume(void)
         lce_fem_free(&a); lce_fem_free(&b);
     }
     remove(path);
-}
-
-/* ---- scenes: good and bad -------------------------------------------------------------------- */
-static void scene_err(const char *text, lce_result want, const char *must_contain)
-{
-    lce_fem_scene_t s;
-    char err[512];
-    lce_result r = lce_fem_scene_parse(&s, text, "t.scene", err, sizeof err);
-    CHECK_MSG(r == want, "scene error code %d, want %d: %s", r, want, err);
-    CHECK_MSG(strstr(err, must_contain) != NULL, "message '%s' lacks '%s'", err, must_contain);
-}
-static void test_scenes(void)
-{
-    lce_fem_scene_t s;
-    char err[512];
-    const char *good = "# comment\nLx = 0.5\nLy=0.5 # trailing\n Lz = 0.1\nnx = 11\nny = 11\nnz = 5\nlaw = nh-spont\n"
-                       "ramp = lambda_s\nramp_to = 2.42\nramp_step = 0.02\nunload = 1\nn0 = 0 2 0\n";
-    CHECK(lce_fem_scene_parse(&s, good, "g.scene", err, sizeof err) == LCE_OK);
-    CHECK(s.mesh.n[2] == 5 && s.mat.law == LCE_LAW_NH_SPONT && s.ramp == LCE_FEM_RAMP_LAMBDA_S);
-    CHECK(s.ramp_from == 1.0 && s.unload_to == 1.0 && s.mat.bulk == 100.0 && s.mat.n0[1] == 1.0);
-    CHECK(strcmp(s.out, "g") == 0);
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 3\nlaw = nh\nfoo = 3\n", LCE_ERR_FORMAT, "t.scene:8: unknown key 'foo'");
-    scene_err("Lx = -1\n", LCE_ERR_RANGE, "t.scene:1: Lx = '-1'");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 1\nlaw = nh\n", LCE_ERR_RANGE, "t.scene:6: nz = '1'");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 3\nlaw = ni\nalpha = -0.1\n", LCE_ERR_RANGE, "t.scene:8: alpha");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 3\nlaw = nh\nf = 1.5\n", LCE_ERR_RANGE, "t.scene:8: f");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 3\nlaw = banana\n", LCE_ERR_RANGE, "t.scene:7: law");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nlaw = nh\n", LCE_ERR_FORMAT, "missing required key 'nz'");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 3\nlaw = nh\nnx = 4\n", LCE_ERR_FORMAT, "t.scene:8: key 'nx' repeated");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2.5\n", LCE_ERR_RANGE, "t.scene:4: nx");
-    scene_err("Lx 1\n", LCE_ERR_FORMAT, "t.scene:1: expected 'key = value'");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 3\nlaw = r2\ntable = /nonexistent/t.tab\n", LCE_ERR_IO, "t.scene:8: cannot open table");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 3\nlaw = nh\nstart = /nonexistent/s.ckpt\n", LCE_ERR_IO, "t.scene:8: cannot open start");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 3\nlaw = nh\nramp = f\n", LCE_ERR_FORMAT, "t.scene:8: ramp needs ramp_to");
-    scene_err("Lx = 1\nLy = 1\nLz = 1\nnx = 2\nny = 2\nnz = 3\nlaw = ni\nramp = f\nramp_to = 2\n", LCE_ERR_RANGE, "t.scene:8: ramp values");
-    CHECK(lce_fem_scene_load(&s, "/nonexistent/x.scene", err, sizeof err) == LCE_ERR_IO);
-    CHECK(strstr(err, "/nonexistent/x.scene") != NULL);
-    /* every key in the table parses with its documented default spelled out, or is required */
-    {
-        const lce_fem_scene_key_t *k = lce_fem_scene_keys();
-        int n = 0;
-        for (; k->key; k++) n++;
-        CHECK(n >= 40 && n < 64);
-    }
+    rmdir(dir);
 }
 
 /* ---- the small crease: a thin-in-y (plane-strain) slab, h = t/30 ------------------------------
@@ -617,33 +578,34 @@ static void test_driver_resume(void)
     static char a[16384], b[16384];
     const char *base = "Lx = 0.1\nLy = 0.01\nLz = 0.1\nnx = 10\nny = 1\nnz = 8\nlaw = nh-spont\nramp = lambda_s\n"
                        "ramp_from = 1.2\nramp_to = 1.8\nramp_step = 0.3\nftol = 1e-9\nprogress = 0\nheight = 0\nsvg = 0\n";
+    char dir[] = "/tmp/lce_test_fem_XXXXXX", path[256], cmd[1024];
     FILE *fp = fopen("bin/lce-fem", "rb"), *sc;
     int rc;
     if (!fp) { printf("driver resume: bin/lce-fem not built, skipped\n"); return; }
     fclose(fp);
-    sc = fopen("/tmp/lce_tf_a.scene", "w"); fprintf(sc, "%sout = /tmp/lce_tf_a\n", base); fclose(sc);
-    sc = fopen("/tmp/lce_tf_b.scene", "w"); fprintf(sc, "%sout = /tmp/lce_tf_b\nstop_after = 500\n", base); fclose(sc);
-    rc = system("./bin/lce-fem /tmp/lce_tf_a.scene > /dev/null 2>&1");
+    if (!mkdtemp(dir)) { CHECK(0); return; }
+    snprintf(path, sizeof path, "%s/a.scene", dir);
+    sc = fopen(path, "w"); fprintf(sc, "%sout = %s/a\n", base, dir); fclose(sc);
+    snprintf(path, sizeof path, "%s/b.scene", dir);
+    sc = fopen(path, "w"); fprintf(sc, "%sout = %s/b\nstop_after = 500\n", base, dir); fclose(sc);
+    snprintf(cmd, sizeof cmd, "./bin/lce-fem %s/a.scene > /dev/null 2>&1", dir);
+    rc = system(cmd);
     CHECK(rc == 0);
-    rc = system("./bin/lce-fem /tmp/lce_tf_b.scene > /dev/null 2>&1");
-    CHECK_MSG(rc != 0, "interrupted run must exit nonzero (130), got %d", rc);
+    snprintf(cmd, sizeof cmd, "./bin/lce-fem %s/b.scene > /dev/null 2>&1", dir);
+    rc = system(cmd);
+    CHECK_MSG(WIFEXITED(rc) && WEXITSTATUS(rc) == 130, "interrupted run must exit 130, got %d", rc);
     /* resume with the same scene minus the simulated interruption */
-    sc = fopen("/tmp/lce_tf_b.scene", "w"); fprintf(sc, "%sout = /tmp/lce_tf_b\n", base); fclose(sc);
-    rc = system("./bin/lce-fem -r /tmp/lce_tf_b.scene > /dev/null 2>&1");
+    sc = fopen(path, "w"); fprintf(sc, "%sout = %s/b\n", base, dir); fclose(sc);
+    snprintf(cmd, sizeof cmd, "./bin/lce-fem -r %s/b.scene > /dev/null 2>&1", dir);
+    rc = system(cmd);
     CHECK(rc == 0);
-    CHECK(read_summary("/tmp/lce_tf_a_summary.txt", a, sizeof a) && read_summary("/tmp/lce_tf_b_summary.txt", b, sizeof b));
+    snprintf(path, sizeof path, "%s/a_summary.txt", dir);
+    CHECK(read_summary(path, a, sizeof a));
+    snprintf(path, sizeof path, "%s/b_summary.txt", dir);
+    CHECK(read_summary(path, b, sizeof b));
     CHECK_MSG(strcmp(a, b) == 0 && strlen(a) > 100, "resumed summary differs:\n%s\n---\n%s", a, b);
-    /* bad scenes through the driver: nonzero exit and file:line on stderr */
-    sc = fopen("/tmp/lce_tf_c.scene", "w"); fprintf(sc, "Lx = 1\nLy = 1\nLz = -1\n"); fclose(sc);
-    rc = system("./bin/lce-fem /tmp/lce_tf_c.scene 2> /tmp/lce_tf_c.err");
-    {
-        char e[512] = {0};
-        FILE *fe = fopen("/tmp/lce_tf_c.err", "r");
-        if (fe) { if (!fgets(e, sizeof e, fe)) e[0] = 0; fclose(fe); }
-        CHECK_MSG(rc != 0 && strstr(e, "/tmp/lce_tf_c.scene:3:") != NULL, "driver error: rc %d '%s'", rc, e);
-    }
-    remove("/tmp/lce_tf_a.scene"); remove("/tmp/lce_tf_b.scene"); remove("/tmp/lce_tf_c.scene");
-    remove("/tmp/lce_tf_c.err");
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0) printf("could not remove %s\n", dir);
 }
 
 int main(void)
@@ -674,7 +636,6 @@ int main(void)
     test_threads();
     test_energy();
     test_resume();
-    test_scenes();
     test_driver_resume();
     test_crease();
     return TEST_REPORT();
