@@ -120,11 +120,11 @@ static const key_t keys[] = {
     K("n0", n0, T_VEC3, "1 0 0", NULL, 0, 0, 0, NULL, "imprinted director (three numbers, normalised)"),
     K("table", table, T_STR, NULL, "(required for r1, r2)", 0, 0, 0, NULL, "relaxed-law table file (r1, r2 only)"),
     K("ramp", ramp, T_ENUM, "none", NULL, 0, 0, 0, ch_ramp, "quasi-static protocol: the parameter ramped over equilibrated stages"),
-    K("ramp_from", ramp_from, T_DBL, NULL, "lambda_s or f", -BIG, BIG, 0, NULL, "first value of the ramped parameter"),
-    K("ramp_to", ramp_to, T_DBL, NULL, "(required with ramp)", -BIG, BIG, 0, NULL, "last loading value"),
+    K("ramp_from", ramp_from, T_DBL, NULL, "lambda_s or f", 0, LS_MAX, 0, NULL, "first value of the ramped parameter"),
+    K("ramp_to", ramp_to, T_DBL, NULL, "(required with ramp)", 0, LS_MAX, 0, NULL, "last loading value"),
     K("ramp_step", ramp_step, T_DBL, NULL, "|to - from|/10", 0, BIG, OPEN_LO, NULL, "increment between equilibrated stages"),
     K("unload", unload, T_BOOL, "0", NULL, 0, 1, 0, NULL, "1: after reaching ramp_to, ramp back to unload_to"),
-    K("unload_to", unload_to, T_DBL, NULL, "ramp_from", -BIG, BIG, 0, NULL, "last unloading value (with unload = 1)"),
+    K("unload_to", unload_to, T_DBL, NULL, "ramp_from", 0, LS_MAX, 0, NULL, "last unloading value (with unload = 1)"),
     K("solver", solver, T_ENUM, "auto", NULL, 0, 0, 0, ch_solver, "auto: fire while the surface is flat, damped (the paper's) once patterned"),
     K("rho", rho, T_DBL, "1", NULL, LMIN, LMAX, 0, NULL, "density [mass/length^3] (sets the time scale only)"),
     K("dt_factor", dt_factor, T_DBL, "0.5", NULL, 0, 1, OPEN_LO, NULL, "c in dt = c h sqrt(rho/(B + 4 mu_eff/3))"),
@@ -411,12 +411,13 @@ static int scene_parse(scene_t *s, const char *text, size_t len, const char *nam
 /* read a scene file; 0, or the exit status with a message in err */
 static int scene_load(scene_t *s, const char *path, char *err, size_t en)
 {
-    FILE *fp = fopen(path, "rb");
+    FILE *fp;
     char *txt = NULL;
     size_t n = 0, cap = 0;
     int rc;
     scene_default(s);
     s->name = path;
+    fp = fopen(path, "rb");
     if (!fp) { snprintf(err, en, "%s: cannot open: %s", path, strerror(errno)); return CLI_INPUT; }
     for (;;) {
         size_t got;
@@ -1063,7 +1064,7 @@ static int fem_main(run *R, int argc, char **argv)
         else if (cli_is(o, "--check", "-n")) check = 1;
         else if (cli_is(o, "--threads", "-t")) {
             if (!(v = cli_value(argc, argv, &a))) return CLI_USAGE;
-            if (!cli_int(v, 0, 1024, &threads)) { cli_err("--threads '%s': expected an integer in [0, 1024]", v); return CLI_USAGE; }
+            if (!cli_int(v, 0, 1024, &threads)) { cli_err("%s '%s': expected an integer in [0, 1024]", o, v); return CLI_USAGE; }
         } else if (o[0] == '-' && o[1]) return cli_unknown(o);
         else if (!R->scene_path) R->scene_path = o;
         else { cli_err("more than one scene file given ('%s', '%s')", R->scene_path, o); return CLI_USAGE; }
