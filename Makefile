@@ -7,7 +7,11 @@
 #   OPENMP=0|1      force OpenMP off/on (default: on if the compiler can link it)
 #   SAN=1           build with -fsanitize=address,undefined
 #   O0=1            build with -O0 -g
+#   make install PREFIX=/usr/local   lce.h to PREFIX/include, the drivers to PREFIX/bin,
+#                   lce.pc to PREFIX/lib/pkgconfig (DESTDIR is honoured); make uninstall removes them
 CC ?= cc
+PREFIX ?= /usr/local
+DESTDIR ?=
 CXX ?= c++
 CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic
 LDLIBS = -lm
@@ -41,7 +45,7 @@ all: lce.h $(DRIVERS) $(EXAMPLES)
 lce.h: $(wildcard src/*.h) tools/amalgamate.sh
 	@sh tools/amalgamate.sh
 
-bin/%: drivers/%.c lce.h | bin
+bin/%: drivers/%.c drivers/lce_cli.h lce.h | bin
 	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
 bin/%: examples/%.c lce.h | bin
 	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
@@ -49,6 +53,7 @@ build/%: tests/%.c tests/harness.h lce.h | build
 	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
 bin build:
 	@mkdir -p $@
+build/test_drivers build/test_fuzz: tests/drv.h
 
 # build checks: LCE_STATIC in two translation units, the header as C++
 build/static_check: tests/static_a.c tests/static_b.c lce.h | build
@@ -72,7 +77,24 @@ run: all
 	@if [ -f scenes/default.scene ]; then ./bin/lce-fem scenes/default.scene; \
 	 else for e in $(EXAMPLES); do echo "== $$e"; ./$$e || exit 1; done; fi
 
+# install: the header (the whole library), the four drivers and a pkg-config file
+VERSION = $(shell sed -n '1s/.* - v\([0-9][0-9.]*\) - .*/\1/p' lce.h)
+INSTALL_DRIVERS = $(patsubst drivers/%.c,%,$(wildcard drivers/*.c))
+install: all
+	mkdir -p '$(DESTDIR)$(PREFIX)/include' '$(DESTDIR)$(PREFIX)/bin' '$(DESTDIR)$(PREFIX)/lib/pkgconfig'
+	cp lce.h '$(DESTDIR)$(PREFIX)/include/lce.h'
+	for d in $(INSTALL_DRIVERS); do cp bin/$$d '$(DESTDIR)$(PREFIX)/bin/'$$d || exit 1; done
+	printf 'prefix=%s\nincludedir=$${prefix}/include\n\nName: lce\nDescription: single-header library for liquid crystal elastomer mechanics (define LCE_IMPLEMENTATION in one file)\nVersion: %s\nCflags: -I$${includedir}\nLibs: -lm\n' \
+	  '$(PREFIX)' '$(if $(VERSION),$(VERSION),0)' > '$(DESTDIR)$(PREFIX)/lib/pkgconfig/lce.pc'
+uninstall:
+	rm -f '$(DESTDIR)$(PREFIX)/include/lce.h' '$(DESTDIR)$(PREFIX)/lib/pkgconfig/lce.pc'
+	for d in $(INSTALL_DRIVERS); do rm -f '$(DESTDIR)$(PREFIX)/bin/'$$d; done
+
+# the seeded fuzz test alone, longer: make fuzz FUZZ_SECONDS=60 FUZZ_SEED=7
+fuzz: all build/test_fuzz
+	./build/test_fuzz
+
 clean:
 	rm -rf bin build
 
-.PHONY: all test bench validate run clean
+.PHONY: all test bench validate run clean install uninstall fuzz

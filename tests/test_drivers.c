@@ -1,0 +1,305 @@
+/* The four drivers against bad input, one case per class of issue 12 (docs/VALIDATION_DRIVERS.md
+   lists the classes): each case checks the exit status (0 ok, 1 bad input, 2 usage, 3 I/O or
+   numerical failure, 130 interrupted), that the message names the option or file:line, and that
+   no sanitizer spoke. Also: resume equals an uninterrupted run (also when the interrupted stage
+   then hits max_steps), every shipped scene passes lce-fem --check, and make install/uninstall.
+   Runs in a few seconds; everything is written into a fresh temporary directory. */
+#include "drv.h"
+#include "harness.h"
+#include <math.h>
+#include <stdint.h>
+
+static const char *BASE = "Lx = 0.1\nLy = 0.01\nLz = 0.1\nnx = 10\nny = 1\nnz = 8\nlaw = nh-spont\nprogress = 0\n";
+
+/* one command: exit status and a piece of its stderr */
+static void expect(int want, const char *needle, const char *cmd)
+{
+    int rc = drv_run("%s", cmd);
+    char err[600];
+    drv_read("err.txt", err, sizeof err);
+    CHECK_MSG(rc == want, "'%s': exit %d, want %d; stderr: %s", cmd, rc, want, err);
+    if (needle) CHECK_MSG(drv_has("err.txt", needle), "'%s': stderr lacks '%s': %s", cmd, needle, err);
+    CHECK_MSG(!drv_sanitizer(), "'%s': sanitizer report: %s", cmd, err);
+}
+
+/* a scene BASE + extra, run by lce-fem */
+static void scene(int want, const char *needle, const char *extra)
+{
+    char text[4096];
+    snprintf(text, sizeof text, "%s%s", BASE, extra);
+    drv_put("s.scene", text, -1);
+    expect(want, needle, "$B/lce-fem s.scene");
+}
+
+static uint64_t fnv(uint64_t h, const unsigned char *p, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) { h ^= p[i]; h *= 0x100000001B3ull; }
+    return h;
+}
+
+/* a copy of table src with one double at byte offset off replaced by v and both checksums
+   recomputed: a file that only a loader checking its values can refuse */
+static void damaged_table(const char *src, const char *dst, long off, double v)
+{
+    static unsigned char buf[1 << 20];
+    long n = drv_read(src, (char *)buf, sizeof buf);
+    uint64_t ck;
+    if (n < 200) { CHECK_MSG(0, "table %s missing", src); return; }
+    memcpy(buf + off, &v, 8);
+    ck = fnv(0xCBF29CE484222325ull, buf, 120);
+    memcpy(buf + 120, &ck, 8);
+    ck = fnv(0xCBF29CE484222325ull, buf, (size_t)n - 8);
+    memcpy(buf + n - 8, &ck, 8);
+    drv_put(dst, (const char *)buf, n);
+}
+
+static void summaries_equal(const char *a, const char *b, const char *what)
+{
+    static char x[16384], y[16384];
+    char *p;
+    CHECK(drv_read(a, x, sizeof x) > 100 && drv_read(b, y, sizeof y) > 100);
+    /* drop the lines that name the scene file and the wall time */
+    if ((p = strstr(x, "stages:")) != NULL) { char *e = strchr(p, '\n'); memmove(p, e ? e : p, strlen(e ? e : p) + 1); }
+    if ((p = strstr(y, "stages:")) != NULL) { char *e = strchr(p, '\n'); memmove(p, e ? e : p, strlen(e ? e : p) + 1); }
+    p = strchr(x, '\n'); if (p) memmove(x, p, strlen(p) + 1);
+    p = strchr(y, '\n'); if (p) memmove(y, p, strlen(p) + 1);
+    CHECK_MSG(strcmp(x, y) == 0, "%s: resumed summary differs:\n%s\n---\n%s", what, x, y);
+}
+
+static void test_resume(void)
+{
+    char text[4096];
+    const char *ramp = "ramp = lambda_s\nramp_from = 1.2\nramp_to = 1.8\nramp_step = 0.3\nheight = 0\nsvg = 0\n";
+    int k;
+    for (k = 0; k < 2; k++) {
+        /* k = 0: stages converge; k = 1: every stage ends at max_steps, the interrupted one too */
+        const char *lim = k ? "ftol = 1e-12\nmax_steps = 300\n" : "ftol = 1e-9\n";
+        int rc;
+        snprintf(text, sizeof text, "%s%s%sout = a%d\n", BASE, ramp, lim, k);
+        drv_put("a.scene", text, -1);
+        snprintf(text, sizeof text, "%s%s%sout = b%d\nstop_after = %d\n", BASE, ramp, lim, k, k ? 450 : 500);
+        drv_put("b.scene", text, -1);
+        rc = drv_run("$B/lce-fem a.scene");
+        CHECK_MSG(rc == 0, "uninterrupted run: exit %d", rc);
+        rc = drv_run("$B/lce-fem b.scene");
+        CHECK_MSG(rc == 130, "interrupted run: exit %d, want 130", rc);
+        CHECK(drv_has("err.txt", "lce-fem -r b.scene"));
+        snprintf(text, sizeof text, "%s%s%sout = b%d\n", BASE, ramp, lim, k);
+        drv_put("b.scene", text, -1);
+        rc = drv_run("$B/lce-fem -r b.scene");
+        CHECK_MSG(rc == 0 && !drv_sanitizer(), "resumed run: exit %d", rc);
+        snprintf(text, sizeof text, "a%d_summary.txt", k);
+        {
+            char bn[64];
+            snprintf(bn, sizeof bn, "b%d_summary.txt", k);
+            summaries_equal(text, bn, k ? "stage at max_steps" : "converging stages");
+        }
+    }
+}
+
+int main(void)
+{
+    static const char *progs[4] = {"lce-eval", "lce-fem", "lce-relax", "lce-stab"};
+    char cmd[4096];
+    int k;
+    if (drv_setup() != 0) { CHECK(0); return TEST_REPORT(); }
+
+    /* ---- class: command-line convention (same in all four) ---- */
+    for (k = 0; k < 4; k++) {
+        snprintf(cmd, sizeof cmd, "$B/%s", progs[k]);
+        expect(2, "usage:", cmd);                                  /* no arguments: short usage */
+        {
+            static char e[8192];
+            int lines = 0;
+            char *p;
+            drv_read("err.txt", e, sizeof e);
+            for (p = e; *p; p++) lines += *p == '\n';
+            CHECK_MSG(lines <= 2, "%s without arguments prints %d lines", progs[k], lines);
+        }
+        snprintf(cmd, sizeof cmd, "$B/%s -h", progs[k]);
+        expect(0, NULL, cmd);
+        CHECK(drv_has("out.txt", "-h, --help"));
+        snprintf(cmd, sizeof cmd, "$B/%s --frobnicate", progs[k]);
+        expect(2, "unknown option", cmd);
+        {
+            char e[256], want[64];
+            drv_read("err.txt", e, sizeof e);
+            snprintf(want, sizeof want, "%s: ", progs[k]);
+            CHECK_MSG(strncmp(e, want, strlen(want)) == 0, "error line does not start with the program name: %s", e);
+        }
+    }
+    /* --quiet / -q everywhere, --threads / -t where there are threads */
+    drv_put("s.scene", BASE, -1);
+    expect(0, NULL, "$B/lce-fem -q -t 1 --check s.scene");
+    expect(0, NULL, "$B/lce-fem --quiet --threads 1 -n s.scene");
+    expect(0, NULL, "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law ni -q");
+    expect(0, NULL, "$B/lce-stab --law nh-spont --theta-steps 4 --quiet");
+    expect(0, NULL, "$B/lce-stab --law nh-spont --theta-steps 4 -q --richardson --transpose");
+    expect(0, NULL, "$B/lce-relax -q -t 1 --no-checkpoint --grid 2,2,2,2 --starts 2 --starts1 2 -o tiny.lcet");
+    expect(0, NULL, "$B/lce-relax --quiet --threads 1 --grid 3,3,2,2 --starts 2 --starts1 2 -o t2.lcet");
+    expect(2, "needs a value", "$B/lce-fem -t");
+    expect(2, "needs a value", "$B/lce-eval --law");
+
+    /* ---- class: numbers parsed in full and range-checked, the option or file:line named ---- */
+    expect(2, "--alpha 'abc'", "$B/lce-relax --alpha abc -o x.lcet");
+    expect(2, "--order '1.9'", "$B/lce-relax --order 1.9 -o x.lcet");
+    expect(2, "--starts '-1'", "$B/lce-relax --starts -1 -o x.lcet");
+    expect(2, "-t 'abc'", "$B/lce-relax -t abc -o x.lcet");
+    expect(2, "--threads '-2'", "$B/lce-fem --threads -2 s.scene");
+    expect(2, "--seed '1e5'", "$B/lce-relax --seed 1e5 -o x.lcet");
+    expect(2, "--grid", "$B/lce-relax --grid 3,4,3 -o x.lcet");
+    expect(2, "--n0 '1,0,0,5'", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law ni --n0 1,0,0,5");
+    expect(2, "--alpha 'abc'", "$B/lce-stab --law ni --alpha abc");
+    expect(2, "--theta-steps '-3'", "$B/lce-stab --law nh-spont --theta-steps -3");
+    expect(2, "--theta-steps '1e9'", "$B/lce-stab --law nh-spont --theta-steps 1e9");
+    expect(2, "--mu 'inf'", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law nh --mu inf");
+    scene(1, "s.scene:9: seed = '1e5'", "seed = 1e5\n");
+    drv_put("s.scene", "Lx = 0.1\nLy = 0.01\nLz = 0.1\nnx = 2.5\n", -1);
+    expect(1, "s.scene:4: nx = '2.5'", "$B/lce-fem s.scene");
+    scene(1, "s.scene:9: mu = 'nan'", "mu = nan\n");
+    scene(1, "s.scene:9: n0 = '1 0 0 5'", "n0 = 1 0 0 5\n");
+    scene(1, "s.scene:9: max_steps = '-5'", "max_steps = -5\n");
+
+    /* ---- class: counts derived from user numbers are bounded (the unload_to = 1e300 crash) ---- */
+    scene(1, "s.scene:12: unload_to = '1e300'", "ramp = lambda_s\nramp_to = 1.1\nunload = 1\nunload_to = 1e300\n");
+    scene(1, "more than 100000 stages", "ramp = lambda_s\nramp_to = 1.1\nramp_step = 1e-300\n");
+    scene(1, "more than 100000 stages", "ramp = lambda_s\nramp_to = 2\nramp_step = 1e-6\nunload = 1\nunload_to = 0.5\n");
+    drv_put("s.scene", "Lx = 1\nLy = 1\nLz = 1\nnx = 100000\nny = 100000\nnz = 100000\nlaw = nh\n", -1);
+    expect(1, "nodes", "$B/lce-fem s.scene");
+
+    /* ---- class: non-finite results are errors naming the input ---- */
+    expect(3, "stdin:1", "echo 1e155 0 0 0 1 0 0 0 1 | $B/lce-eval --law nh");
+    expect(3, "stdin:2", "printf \"1 0 0 0 1 0 0 0 1\\n1e200 0 0 0 1e-200 0 0 0 1\\n\" | $B/lce-eval --law ni");
+    expect(1, "stdin:1", "echo 1e999 0 0 0 1 0 0 0 1 | $B/lce-eval --law nh");
+    expect(2, "--lambda-s '1e-300'", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law ni --lambda-s 1e-300");
+    expect(2, "--lambda-s '1e300'", "$B/lce-stab --law nh-spont --lambda-s 1e300");
+    scene(1, "s.scene:9: mu = '1e300'", "mu = 1e300\n");
+    drv_put("s.scene", "Lx = 1e-300\nLy = 0.01\nLz = 0.1\nnx = 10\nny = 1\nnz = 8\nlaw = nh-spont\n", -1);
+    expect(1, "s.scene:1: Lx = '1e-300'", "$B/lce-fem s.scene");
+
+    /* ---- class: ignored input is an error ---- */
+    scene(1, "s.scene:9: ramp = f: law nh-spont has no parameter f", "ramp = f\nramp_to = 1\n");
+    scene(1, "s.scene:9: unload has no effect", "unload = 1\n");
+    scene(1, "s.scene:11: unload_to has no effect", "ramp = lambda_s\nramp_to = 1.2\nunload_to = 1.0\n");
+    scene(1, "s.scene:9: law nh-spont has no parameter alpha", "alpha = 0.1\n");
+    scene(1, "s.scene:9: table is read only", "table = x.lcet\n");
+    scene(1, "damping has no effect", "solver = fire\ndamping = 3\n");
+    scene(1, "give lambda_s or ramp_from", "lambda_s = 1.1\nramp = lambda_s\nramp_from = 1.2\nramp_to = 1.5\n");
+    {
+        const char *r2 = "Lx = 0.05\nLy = 0.05\nLz = 0.025\nnx = 3\nny = 3\nnz = 3\nlaw = r2\ntable = tiny.lcet\nprogress = 0\n";
+        char t[1024];
+        snprintf(t, sizeof t, "%slambda_s = 1.5\n", r2);
+        drv_put("s.scene", t, -1);
+        expect(1, "s.scene:10: lambda_s = 1.5, but table 'tiny.lcet' was built for lambda_s = 2", "$B/lce-fem s.scene");
+        snprintf(t, sizeof t, "%salpha = 0.3\n", r2);
+        drv_put("s.scene", t, -1);
+        expect(1, "s.scene:10: alpha = 0.3", "$B/lce-fem s.scene");
+        snprintf(t, sizeof t, "%slambda_s = 2\nalpha = 0.05\n", r2);
+        drv_put("s.scene", t, -1);
+        expect(0, "scene ok", "$B/lce-fem -n s.scene >&2");
+        snprintf(t, sizeof t, "%sramp = lambda_s\nramp_to = 2.5\n", r2);
+        drv_put("s.scene", t, -1);
+        expect(1, "fixed by its table", "$B/lce-fem s.scene");
+    }
+    drv_put("nul.txt", "1 0 0 0 1 0 0 0 1\n\0 1 0 0 0 1 0 0 0 1\n", 38);
+    expect(1, "stdin:2: NUL byte", "$B/lce-eval --law nh < nul.txt");
+    drv_put("s.scene", "Lx = 0.1\n\0Ly = 2\n", 17);
+    expect(1, "s.scene:2: NUL byte", "$B/lce-fem s.scene");
+    expect(2, "--f: law nh", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law nh --f 0.5");
+    expect(2, "--n0: law nh", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law nh --n0 0,1,0");
+    expect(2, "--f: law nh-spont", "$B/lce-stab --law nh-spont --f 0.9");
+    expect(2, "apply to --find only", "$B/lce-stab --law nh-spont --ptol 1e-3");
+    expect(2, "--svg-values applies", "$B/lce-stab --law nh-spont --svg-values 2,2.1");
+    expect(2, "--merge takes the parameters", "$B/lce-relax --merge --order 1 -o m.lcet tiny.lcet");
+    expect(2, "read only with --merge", "$B/lce-relax -o m.lcet tiny.lcet");
+    expect(1, "does not match the table", "$B/lce-stab --law r2 --table tiny.lcet --lambda-s 1.5 -q");
+
+    /* ---- class: the name mix means one thing: gone as a law, a mixture is --f with an LCE law ---- */
+    expect(2, "--law ni --f", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law mix");
+    expect(2, "--law r2 --f", "$B/lce-stab --law mix");
+    expect(0, NULL, "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law ni --f 0.6");
+    expect(0, NULL, "$B/lce-stab --law r2 --table tiny.lcet --f 0.95 --no-exact --theta-steps 3 -q");
+
+    /* ---- class: outputs: write failures are errors, non-directory prefixes refused ---- */
+    scene(1, "out = '/dev/null': names an existing file", "out = /dev/null\n");
+    scene(1, "'/dev/null' is not a directory", "out = /dev/null/run\n");
+    drv_run("mkdir -p d/run_summary.txt d/run_amplitude.svg");
+    scene(3, "cannot write d/run_summary.txt", "out = d/run\nheight = 0\nsvg = 0\n");
+    CHECK(!drv_exists("d/run_summary.txt.tmp"));
+    scene(3, "cannot write d/run_amplitude.svg", "out = d/run\nheight = 0\nsummary = 0\nramp = lambda_s\nramp_to = 1.1\n");
+    scene(1, "names an existing directory", "out = d\n");
+    {
+        char t[1024];
+        snprintf(t, sizeof t, "%sout = e/run\nheight = 0\nsvg = 0\nsummary = 0\n", BASE);
+        drv_put("s.scene", t, -1);
+        expect(3, "cannot write the summary to stdout", "$B/lce-fem s.scene > /dev/full");
+    }
+    expect(3, "cannot write", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law ni > /dev/full");
+    expect(3, "cannot write", "$B/lce-stab --law nh-spont --theta-steps 3 -q > /dev/full");
+    expect(3, "cannot write", "$B/lce-relax --info tiny.lcet > /dev/full");
+    expect(3, "-o nodir/x.csv", "$B/lce-stab --law nh-spont --theta-steps 3 -q -o nodir/x.csv");
+    expect(0, NULL, "$B/lce-relax --info tiny.lcet | cat > info.txt");
+    CHECK(drv_has("info.txt", "order       2"));
+
+    /* ---- class: exit codes survive the sanitizers (no leaks on error exits) ---- */
+    expect(1, "cannot open", "$B/lce-fem nonexistent.scene");
+    expect(1, "--table", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law r2 --table nonexistent.lcet");
+    expect(1, "--table", "$B/lce-stab --law r2 --table nonexistent.lcet");
+    expect(1, "--info", "$B/lce-relax --info nonexistent.lcet");
+    expect(1, "stdin:1", "echo 1 0 0 | $B/lce-eval --law r2 --table tiny.lcet");
+    if (drv_have_timeout) /* SIGINT during a build: 130, the checkpoint kept */
+        expect(130, "interrupted", "timeout --preserve-status -s INT 1 $B/lce-relax -q --grid 9,9,9,9 -o big.lcet");
+
+    /* ---- tables with non-finite values or out-of-range parameters are refused at load (lce.h) ---- */
+    {
+        /* layout of a 2x2x2x2 table: 128-byte header (mu at 56, lambda_s 64, alpha 72, l3max 88),
+           then W[16], P[9*16], ms[15*16], ... */
+        long P0 = 128 + 8 * 16, M0 = 128 + 8 * 16 * 10;
+        damaged_table("tiny.lcet", "nanP.lcet", P0 + 8 * 3, NAN);
+        damaged_table("tiny.lcet", "infM.lcet", M0 + 8 * 7, INFINITY);
+        damaged_table("tiny.lcet", "bigls.lcet", 64, 1e300);
+        damaged_table("tiny.lcet", "negalpha.lcet", 72, -1.0);
+        damaged_table("tiny.lcet", "nanmu.lcet", 56, NAN);
+        printf("tables: the next 5 cases need lce_tab_load to check values and parameters (pending in lce.h)\n");
+        expect(1, "nanP.lcet", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law r2 --table nanP.lcet");
+        expect(1, "infM.lcet", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law r2 --table infM.lcet");
+        expect(1, "bigls.lcet", "$B/lce-relax --info bigls.lcet");
+        expect(1, "negalpha.lcet", "$B/lce-relax --info negalpha.lcet");
+        expect(1, "nanmu.lcet", "$B/lce-relax --info nanmu.lcet");
+    }
+
+    /* ---- resume equals an uninterrupted run ---- */
+    test_resume();
+
+    /* ---- every shipped scene is valid (same keys, same stage counts as before the move) ---- */
+    {
+        static const char *sc[] = {"default 12", "nh_crease 113", "nh_crease_small 20", "ni_clamped 21",
+                                   "ni_clamped_small 5", "ni_free 21", "ni_free_small 5", "r2_coarsening 1",
+                                   "r2_small 3", NULL};
+        for (k = 0; sc[k]; k++) {
+            char name[64], want[96];
+            int n;
+            sscanf(sc[k], "%63s %d", name, &n);
+            snprintf(cmd, sizeof cmd, "cd \"%s\" && \"$B/lce-fem\" -n scenes/%s.scene >&2", drv_root, name);
+            snprintf(want, sizeof want, "%d stage", n);
+            expect(0, want, cmd);
+        }
+    }
+
+    /* ---- make install / uninstall ---- */
+    if (getenv("LCE_SKIP_INSTALL_TEST") == NULL) {
+        snprintf(cmd, sizeof cmd, "make -s -C \"%s\" install PREFIX=\"$PWD/inst\" >&2 && ls inst/include/lce.h inst/bin/lce-fem "
+                                  "inst/bin/lce-eval inst/bin/lce-relax inst/bin/lce-stab inst/lib/pkgconfig/lce.pc >&2", drv_root);
+        expect(0, NULL, cmd);
+        if (system("command -v pkg-config > /dev/null 2>&1") == 0) {
+            expect(0, NULL, "PKG_CONFIG_PATH=$PWD/inst/lib/pkgconfig pkg-config --cflags --libs lce > pc.txt");
+            CHECK(drv_has("pc.txt", "inst/include") && drv_has("pc.txt", "-lm"));
+        }
+        snprintf(cmd, sizeof cmd, "make -s -C \"%s\" uninstall PREFIX=\"$PWD/inst\" >&2 && test ! -e inst/include/lce.h "
+                                  "&& test ! -e inst/bin/lce-fem && test ! -e inst/lib/pkgconfig/lce.pc", drv_root);
+        expect(0, NULL, cmd);
+    }
+    drv_cleanup();
+    return TEST_REPORT();
+}
