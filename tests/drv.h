@@ -98,6 +98,9 @@ static int drv_sanitizer(void)
     return drv_has("err.txt", "Sanitizer") || drv_has("err.txt", "runtime error:");
 }
 
+#if defined(__GNUC__)
+__attribute__((unused))
+#endif
 static int drv_exists(const char *name)
 {
     char path[1024];
