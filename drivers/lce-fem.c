@@ -120,7 +120,7 @@ static const key_t keys[] = {
     K("n0", n0, T_VEC3, "1 0 0", NULL, 0, 0, 0, NULL, "imprinted director (three numbers, normalised)"),
     K("table", table, T_STR, NULL, "(required for r1, r2)", 0, 0, 0, NULL, "relaxed-law table file (r1, r2 only)"),
     K("ramp", ramp, T_ENUM, "none", NULL, 0, 0, 0, ch_ramp, "quasi-static protocol: the parameter ramped over equilibrated stages"),
-    K("ramp_from", ramp_from, T_DBL, NULL, "lambda_s or f", 0, LS_MAX, 0, NULL, "first value of the ramped parameter"),
+    K("ramp_from", ramp_from, T_DBL, NULL, "lambda_s|f, else 1|0", 0, LS_MAX, 0, NULL, "first value of the ramped parameter"),
     K("ramp_to", ramp_to, T_DBL, NULL, "(required with ramp)", 0, LS_MAX, 0, NULL, "last loading value"),
     K("ramp_step", ramp_step, T_DBL, NULL, "|to - from|/10", 0, BIG, OPEN_LO, NULL, "increment between equilibrated stages"),
     K("unload", unload, T_BOOL, "0", NULL, 0, 1, 0, NULL, "1: after reaching ramp_to, ramp back to unload_to"),
