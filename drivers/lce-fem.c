@@ -33,7 +33,7 @@ enum { RAMP_NONE = 0, RAMP_LAMBDA_S, RAMP_F };
 enum { SOLVER_AUTO = -1 };
 #define PATH_MAX_SCENE 1024
 #define MAX_STAGES 100000      /* loading + unloading stages */
-#define MAX_NODES 100000000.0  /* nx ny nz: beyond this the mesh does not fit in memory anyway */
+#define MAX_NODES 20000000.0   /* nx ny nz (about 2 GB of mesh and solver state) */
 
 typedef struct scene {
     double L[3];
@@ -523,6 +523,7 @@ typedef struct run {
     double prog_lres;
     double *hbuf;
     int nonfinite;         /* the monitor saw a non-finite energy or residual */
+    int ckpt_failed;       /* a periodic checkpoint could not be written (exit 3 at the end) */
 } run;
 
 static const char *param_name(const run *R)
@@ -612,7 +613,13 @@ static int monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
         R->prog_step = fem->steps;
         R->prog_lres = lr;
     }
-    if (R->sc.checkpoint && t - R->t_last_ckpt > R->sc.checkpoint_every) save_ckpt(R, 1);
+    if (R->sc.checkpoint && t - R->t_last_ckpt > R->sc.checkpoint_every) {
+        errno = 0;
+        if (save_ckpt(R, 1) != LCE_OK) { /* keep running; the exit status reports it */
+            cli_err("warning: cannot write the periodic checkpoint %s: %s", R->path, strerror(errno ? errno : EIO));
+            R->ckpt_failed = 1;
+        }
+    }
     if (R->sc.stop_after > 0 && tot - R->steps_at_start >= R->sc.stop_after) g_stop = 1;
     return g_stop;
 }
@@ -648,7 +655,9 @@ static int write_outputs(run *R)
         lce_fem_height(&R->fem, hbuf);
         errno = 0;
         if (cli_file_open(&cf, outp(R, "_height.csv")) == 0) {
-            fprintf(cf.fp, "# top surface height z (reference z = 0) at reference (x, y); thickness %g\nx,y,z\n", R->fem.L[2]);
+            /* one header line naming the columns: reference position and current height of the top
+               surface (reference z = 0), all in the scene's length unit */
+            fprintf(cf.fp, "x,y,z\n");
             for (j = 0; j < ny; j++)
                 for (i = 0; i < nx; i++)
                     fprintf(cf.fp, "%.9g,%.9g,%.9e\n", i * R->fem.h[0], j * R->fem.h[1], hbuf[i + (long)nx * j]);
@@ -992,8 +1001,9 @@ static int run_stages(run *R, int mid)
             fflush(R->log);
         }
         if (r == LCE_ERR_NOCONV)
-            fprintf(stderr, "lce-fem: stage %d (%s = %.4f) not converged in %ld steps (res %.2e; max_steps = %ld)\n", s + 1,
-                    param_name(R), R->params[s], R->fem.steps, st.fres, R->sc.max_steps);
+            fprintf(stderr, "lce-fem: stage %d (%s = %.4f) not converged in %ld steps (res %.2e > ftol %g; max_steps = %ld):\n"
+                            "  the next stage starts from this state; raise max_steps for an equilibrated stage\n", s + 1,
+                    param_name(R), R->params[s], R->fem.steps, st.fres, R->sc.ftol, R->sc.max_steps);
         if (R->sc.vtk == 2) {
             char suf[32];
             snprintf(suf, sizeof suf, "_stage%03d.vtk", s + 1);
@@ -1047,6 +1057,7 @@ static int finish(run *R)
         R->log = NULL;
     }
     if (fflush(stdout) != 0 || ferror(stdout)) { cli_err("cannot write the summary to stdout: %s", strerror(errno)); rc = CLI_FAIL; }
+    if (R->ckpt_failed) { cli_err("some periodic checkpoints could not be written (see above)"); rc = CLI_FAIL; }
     return rc;
 }
 

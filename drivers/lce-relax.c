@@ -343,6 +343,9 @@ static int relax_main(res_t *R, int argc, char **argv)
         return info(P.info);
     }
     if (!P.out) USAGE_ERR("no output file (-o FILE)");
+    if ((double)P.o.n[0] * P.o.n[1] * P.o.n[2] * P.o.n[3] > 1e7)
+        USAGE_ERR("--grid %d,%d,%d,%d: %.0f points, more than 1e7 (about 2 GB)", P.o.n[0], P.o.n[1], P.o.n[2], P.o.n[3],
+                  (double)P.o.n[0] * P.o.n[1] * P.o.n[2] * P.o.n[3]);
     if (P.merge) {
         if (nbuild || P.seed_table || P.o.part_n) USAGE_ERR("--merge takes the parameters of its parts: only --sweeps, --cg-iter, --threads, -q and -o apply");
         if (nin < 1) USAGE_ERR("--merge needs part files");

@@ -167,6 +167,7 @@ int main(void)
     scene(1, "more than 100000 stages", "ramp = lambda_s\nramp_to = 2\nramp_step = 1e-6\nunload = 1\nunload_to = 0.5\n");
     drv_put("s.scene", "Lx = 1\nLy = 1\nLz = 1\nnx = 100000\nny = 100000\nnz = 100000\nlaw = nh\n", -1);
     expect(1, "nodes", "$B/lce-fem s.scene");
+    expect(2, "more than 1e7", "$B/lce-relax --grid 1000,1000,1000,1000 -o x.lcet");
 
     /* ---- class: non-finite results are errors naming the input ---- */
     expect(3, "stdin:1", "echo 1e155 0 0 0 1 0 0 0 1 | $B/lce-eval --law nh");
