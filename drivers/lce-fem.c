@@ -154,6 +154,7 @@ static const key_t keys[] = {
     {NULL, 0, 0, NULL, NULL, 0, 0, 0, NULL, NULL}};
 #undef K
 #define NKEYS ((int)(sizeof keys / sizeof keys[0]) - 1)
+typedef char keys_fit_line_array[NKEYS <= (int)(sizeof ((scene_t *)0)->line / sizeof(int)) ? 1 : -1];
 
 static int key_index(const char *name)
 {
@@ -910,7 +911,10 @@ static int resume_from(run *R, int *mid)
     if (r != LCE_OK) { free(all); cli_err("cannot resume from %s: %s", R->path, lce_result_string(r)); return CLI_FAIL; }
     R->stage = (int)ex[1]; *mid = ex[2] != 0; R->total_steps = (long)ex[3];
     R->elapsed_before = ex[4]; R->nrec = (int)ex[6];
-    R->method = ex[7] == LCE_FEM_FIRE ? LCE_FEM_FIRE : LCE_FEM_DAMPED;
+    R->method = LCE_FEM_DAMPED;
+    for (a = 0; ch_solver[a].name; a++) /* any solver of the table (a new one needs no change here) */
+        if (ch_solver[a].value != SOLVER_AUTO && ex[7] == ch_solver[a].value) R->method = ch_solver[a].value;
+    if (R->method != ex[7]) { free(all); cli_err("cannot resume from %s: it names an unknown solver (%g)", R->path, ex[7]); return CLI_INPUT; }
     for (a = 0; a < R->nrec; a++) memcpy(&R->rec[a], all + EXTRA_HEAD + REC_N * a, REC_N * sizeof(double));
     free(all);
     if (R->stage >= R->nstages) fprintf(stderr, "lce-fem: %s: the run was complete; writing its outputs again\n", R->path);
