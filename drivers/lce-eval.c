@@ -136,7 +136,7 @@ static int eval_main(int argc, char **argv, lce_table_t **tab)
         lce_law_kind want = m.law;
         double ls = m.lambda_s, al = m.alpha;
         if (!table) { cli_err("--law %s needs --table FILE", lawname); return CLI_USAGE; }
-        if (lce_tab_load(tab, table, err, sizeof err) != LCE_OK) { cli_err("--table %s", err); return CLI_INPUT; }
+        if (cli_tab_load(tab, table, err, sizeof err) != LCE_OK) { cli_err("--table %s", err); return CLI_INPUT; }
         if (lce_tab_material(&m, *tab, exact) != LCE_OK || m.law != want) {
             cli_err("--table %s: the table is not of order %s", table, lawname);
             return CLI_INPUT;

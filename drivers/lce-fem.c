@@ -838,7 +838,7 @@ static int make_material(run *R)
     memcpy(R->mat.n0, s->n0, sizeof s->n0);
     if (s->law == LCE_LAW_R1 || s->law == LCE_LAW_R2) {
         int lt = given(s, "table");
-        r = lce_tab_load(&R->table, s->table, err, sizeof err);
+        r = cli_tab_load(&R->table, s->table, err, sizeof err);
         if (r != LCE_OK) { cli_err("%s:%d: table '%s': %s", R->scene_path, lt, s->table, err[0] ? err : lce_result_string(r)); return CLI_INPUT; }
         r = lce_tab_material(&R->mat, R->table, 0);
         if (r != LCE_OK) { cli_err("%s:%d: table '%s': %s", R->scene_path, lt, s->table, lce_result_string(r)); return CLI_INPUT; }

@@ -211,7 +211,7 @@ static int info(const char *path)
     char err[512];
     long i, cnt[3] = {0, 0, 0};
     double wmin = HUGE_VAL, wmax = -HUGE_VAL;
-    lce_result r = lce_tab_load(&t, path, err, sizeof err);
+    lce_result r = cli_tab_load(&t, path, err, sizeof err);
     if (r != LCE_OK) { cli_err("--info %s", err[0] ? err : lce_result_string(r)); return CLI_INPUT; }
     lce_tab_get_info(t, &in);
     for (i = 0; i < in.points; i++) {
@@ -356,7 +356,7 @@ static int relax_main(res_t *R, int argc, char **argv)
     if (P.seed_table) {
         char err[512];
         lce_tab_info_t in;
-        if (lce_tab_load(&R->seed_table, P.seed_table, err, sizeof err) != LCE_OK) { cli_err("--seed-table %s", err); return CLI_INPUT; }
+        if (cli_tab_load(&R->seed_table, P.seed_table, err, sizeof err) != LCE_OK) { cli_err("--seed-table %s", err); return CLI_INPUT; }
         lce_tab_get_info(R->seed_table, &in);
         if (in.order != 1 || memcmp(in.n, P.o.n, sizeof in.n) || in.lambda_s != P.o.lambda_s || in.alpha != P.o.alpha ||
             in.l3_max != P.o.l3_max || !in.complete) {
@@ -376,7 +376,7 @@ static int relax_main(res_t *R, int argc, char **argv)
         lce_tab_info_t in;
         for (i = 0; i < nin; i++) {
             lce_table_t *b;
-            r = lce_tab_load(&b, R->inputs[i], err, sizeof err);
+            r = cli_tab_load(&b, R->inputs[i], err, sizeof err);
             if (r != LCE_OK) { cli_err("%s", err); return CLI_INPUT; }
             if (!R->t) R->t = b;
             else {

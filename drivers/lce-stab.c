@@ -348,7 +348,7 @@ static int stab_main(params_t *pp, res_t *R, int argc, char **argv)
     if (!p.moduli && is_relaxed(&p)) {
         lce_tab_info_t ti;
         if (!p.table) USAGE_ERR("--law r2 needs --table FILE (a relaxation table from lce-relax)");
-        r = lce_tab_load(&cp->tab, p.table, err, sizeof err);
+        r = cli_tab_load(&cp->tab, p.table, err, sizeof err);
         if (r != LCE_OK) {
             if (err[0]) cli_err("--table %s", err);
             else cli_err("--table %s: %s", p.table, lce_result_string(r));

@@ -10,6 +10,7 @@
                    parsed in full and range-checked, the error names the option. */
 #ifndef LCE_CLI_H
 #define LCE_CLI_H
+#include "lce.h"
 #include <errno.h>
 #include <float.h>
 #include <limits.h>
@@ -125,6 +126,21 @@ CLI_API int cli_list(const char *s, double *v, int nmax)
         p = q;
     }
     return n;
+}
+
+/* load a table; on failure err holds the loader's message, with the system's reason appended
+   when the file could not be opened or read */
+CLI_API lce_result cli_tab_load(lce_table_t **t, const char *path, char *err, size_t n)
+{
+    lce_result r;
+    errno = 0;
+    r = lce_tab_load(t, path, err, n);
+    if (r == LCE_ERR_IO && errno) {
+        size_t k = strlen(err);
+        if (k + 4 < n) snprintf(err + k, n - k, ": %s", strerror(errno));
+    }
+    if (r != LCE_OK && !err[0]) snprintf(err, n, "%s: %s", path, lce_result_string(r));
+    return r;
 }
 
 /* option matching: argument a is option long_name or short_name (either may be NULL) */
