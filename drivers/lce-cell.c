@@ -24,6 +24,8 @@
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "lce.h"
+#include "lce_cli.h"
+#include "lce_scene.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -284,7 +286,7 @@ static void cell_bprintf(cell_buf *b, const char *fmt, ...)
 typedef struct cell_base {
     const char *path;
     char *text;
-    lce_fem_scene_t sc;
+    scene_t sc;
     double t;              /* thickness Lz */
     double hx, hy;         /* in-plane spacing Lx/nx, Ly/ny of the base */
 } cell_base;
@@ -292,17 +294,15 @@ typedef struct cell_base {
 static int cell_base_load(cell_base *B, const char *path)
 {
     char err[1400];
-    lce_result r;
     memset(B, 0, sizeof *B);
     B->path = path;
     B->text = cell_read_text(path, NULL);
     if (!B->text) { fprintf(stderr, "lce-cell: %s: cannot read the base scene\n", path); return CELL_EINPUT; }
-    r = lce_fem_scene_load(&B->sc, path, err, sizeof err);
-    if (r != LCE_OK) { fprintf(stderr, "lce-cell: base scene: %s\n", err); return CELL_EINPUT; }
-    B->t = B->sc.mesh.L[2];
-    B->hx = B->sc.mesh.L[0] / B->sc.mesh.n[0];
-    B->hy = B->sc.mesh.L[1] / B->sc.mesh.n[1];
-    if (B->sc.mesh.n[1] < 2) { fprintf(stderr, "lce-cell: %s: ny = 1 (plane strain): a cross-hatch needs a 3D slab\n", path); return CELL_EINPUT; }
+    if (scene_load(&B->sc, path, err, sizeof err) != CLI_OK) { fprintf(stderr, "lce-cell: base scene: %s\n", err); return CELL_EINPUT; }
+    B->t = B->sc.L[2];
+    B->hx = B->sc.L[0] / B->sc.n[0];
+    B->hy = B->sc.L[1] / B->sc.n[1];
+    if (B->sc.n[1] < 2) { fprintf(stderr, "lce-cell: %s: ny = 1 (plane strain): a cross-hatch needs a 3D slab\n", path); return CELL_EINPUT; }
     return CELL_OK;
 }
 
@@ -328,7 +328,7 @@ static int cell_write_scene(const cell_base *B, const char *path, const char *wh
     cell_buf b = {NULL, 0, 0, 0};
     const char *s = B->text;
     char err[1400];
-    lce_fem_scene_t chk;
+    scene_t chk;
     int k, rc = CELL_OK;
     cell_bprintf(&b, "# written by lce-cell from %s: %s\n", B->path, what);
     while (*s) {
@@ -344,7 +344,8 @@ static int cell_write_scene(const cell_base *B, const char *path, const char *wh
     cell_bprintf(&b, "# lce-cell:\n");
     for (k = 0; k < nov; k++) cell_bprintf(&b, "%s = %s\n", ov[2 * k], ov[2 * k + 1]);
     if (b.bad) { free(b.s); fprintf(stderr, "lce-cell: out of memory\n"); return CELL_EFAIL; }
-    if (lce_fem_scene_parse(&chk, b.s, path, err, sizeof err) != LCE_OK) {
+    memset(&chk, 0, sizeof chk);
+    if (scene_parse(&chk, b.s, strlen(b.s), path, err, sizeof err) != 0) {
         fprintf(stderr, "lce-cell: the scene written for %s does not parse: %s\n", path, err); rc = CELL_EINPUT;
     } else if (cell_write_if_changed(path, b.s) != 0) {
         fprintf(stderr, "lce-cell: cannot write %s: %s\n", path, strerror(errno)); rc = CELL_EFAIL;
@@ -632,7 +633,7 @@ static void cell_job_make(cell_job *J, const cell_state *S, const char *name, do
     J->Lx = Lx; J->Ly = Ly;
     J->nx = cell_nodes(Lx, B->hx / refine);
     J->ny = cell_nodes(Ly, B->hy / refine);
-    J->nz = refine == 1 ? B->sc.mesh.n[2] : (int)floor((B->sc.mesh.n[2] - 1) * refine + 0.5) + 1;
+    J->nz = refine == 1 ? B->sc.n[2] : (int)floor((B->sc.n[2] - 1) * refine + 0.5) + 1;
     snprintf(J->out, sizeof J->out, "%.900s_%.64s", S->P->prefix, name);
     snprintf(J->scene, sizeof J->scene, "%.999s.scene", J->out);
     snprintf(J->summary, sizeof J->summary, "%.999s_summary.txt", J->out);
@@ -858,7 +859,7 @@ static int cell_material(lce_material_t *m, lce_table_t **tab, const cell_base *
 {
     char err[512];
     lce_result r;
-    *m = B->sc.mat;
+    *m = scene_material(&B->sc);
     *tab = NULL;
     if (m->law == LCE_LAW_R1 || m->law == LCE_LAW_R2) {
         r = lce_tab_load(tab, B->sc.table, err, sizeof err);

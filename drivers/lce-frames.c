@@ -15,6 +15,8 @@
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "lce.h"
+#include "lce_cli.h"
+#include "lce_scene.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -75,7 +77,8 @@ int main(int argc, char **argv)
     double range = 0, first = 1, tx = 1, ty = 1;
     int a, nin = 0, rc = 0, k;
     char **in = (char **)calloc((size_t)argc, sizeof(char *));
-    lce_fem_scene_t sc;
+    scene_t sc;
+    lce_fem_mesh_options_t mo;
     lce_fem_t fem;
     double *h, *img;
     FILE *csv;
@@ -97,9 +100,10 @@ int main(int argc, char **argv)
         else in[nin++] = argv[a];
     }
     if (!scene || nin == 0) { usage(stderr); free(in); return 2; }
-    if (lce_fem_scene_load(&sc, scene, err, sizeof err) != LCE_OK) { fprintf(stderr, "lce-frames: %s\n", err); free(in); return 1; }
+    if (scene_load(&sc, scene, err, sizeof err) != CLI_OK) { fprintf(stderr, "lce-frames: %s\n", err); free(in); return 1; }
+    mo = scene_mesh_options(&sc);
     snprintf(pre, sizeof pre, "%.1000s%s", prefix ? prefix : sc.out, prefix ? "" : "_frame");
-    if (lce_fem_create(&fem, &sc.mesh) != LCE_OK) { fprintf(stderr, "lce-frames: cannot create the mesh\n"); free(in); return 3; }
+    if (lce_fem_create(&fem, &mo) != LCE_OK) { fprintf(stderr, "lce-frames: cannot create the mesh\n"); free(in); return 3; }
     h = (double *)malloc((1 + (size_t)tx * (size_t)ty) * (size_t)fem.nx * fem.ny * sizeof(double));
     if (!h) { lce_fem_free(&fem); free(in); return 3; }
     img = h + (size_t)fem.nx * fem.ny;
@@ -131,7 +135,7 @@ int main(int argc, char **argv)
         if (rc) break;
         for (q = 0; q < n; q++) mean += h[q];
         mean /= n;
-        lce_fem_pattern(&pat, h, fem.nx, fem.ny, fem.L[0], fem.L[1], sc.mat.n0);
+        lce_fem_pattern(&pat, h, fem.nx, fem.ny, fem.L[0], fem.L[1], sc.n0);
         if (range <= 0) range = pat.amplitude > 0 ? 0.5 * pat.amplitude / t * 1.2 : 1e-3;
         {
             int W = fem.nx * (int)tx, H = fem.ny * (int)ty;
