@@ -49,7 +49,7 @@ bin/%: drivers/%.c drivers/lce_cli.h drivers/lce_scene.h lce.h | bin
 	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
 bin/%: examples/%.c lce.h | bin
 	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
-build/%: tests/%.c tests/harness.h lce.h | build
+build/%: tests/%.c tests/harness.h tests/drv.h lce.h $(wildcard drivers/*.c drivers/*.h) | build
 	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
 bin build:
 	@mkdir -p $@

@@ -342,7 +342,8 @@ static int cell_write_scene(const cell_base *B, const char *path, const char *wh
         s += len + (e ? 1 : 0);
     }
     cell_bprintf(&b, "# lce-cell:\n");
-    for (k = 0; k < nov; k++) cell_bprintf(&b, "%s = %s\n", ov[2 * k], ov[2 * k + 1]);
+    for (k = 0; k < nov; k++)
+        if (ov[2 * k + 1]) cell_bprintf(&b, "%s = %s\n", ov[2 * k], ov[2 * k + 1]); /* NULL: only dropped */
     if (b.bad) { free(b.s); fprintf(stderr, "lce-cell: out of memory\n"); return CELL_EFAIL; }
     memset(&chk, 0, sizeof chk);
     if (scene_parse(&chk, b.s, strlen(b.s), path, err, sizeof err) != 0) {
@@ -1221,7 +1222,7 @@ static int cell_onset(cell_state *S)
     snprintf(step, sizeof step, "%.10g", P->f_step);
     extra[0] = "ramp"; extra[1] = "f"; extra[2] = "ramp_from"; extra[3] = from; extra[4] = "ramp_to"; extra[5] = "1";
     extra[6] = "ramp_step"; extra[7] = step; extra[8] = "unload"; extra[9] = "1"; extra[10] = "unload_to"; extra[11] = from;
-    extra[12] = "f"; extra[13] = from;
+    extra[12] = "f"; extra[13] = NULL; /* the ramp starts f; a base scene's own f is dropped */
     snprintf(what, sizeof what, "onset in f: cooling f %s -> 1 and heating back, step %s, cell %.6f t x %.6f t", from, step,
              S->a1s / S->B->t, S->a2s / S->B->t);
     if ((rc = cell_job_write(S, &J, what, extra, 7))) return rc;

@@ -32,7 +32,7 @@ static const char *fake_sh =
 
 static const char *base_scene =
     "# base of the tests\nLx = 0.075\nLy = 0.15\nLz = 0.05\nnx = 8\nny = 16\nnz = 5\n"
-    "law = nh-spont\nlambda_s = 1.5\nmax_steps = 200\n";
+    "law = ideal\nlambda_s = 1.5\nmax_steps = 200\n";
 
 static void put(const char *name, const char *text, int exec)
 {
