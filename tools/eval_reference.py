@@ -32,7 +32,7 @@ def W_of(law, F, mu, ls, al, f, n0, B):
         E, _ = mp.eigsy(Bm)
         s2 = sorted([E[i] for i in range(3)])
         Wl = mu / 2 * (ls * s2[0] + ls * s2[1] + s2[2] / ls ** 2)
-    else:  # ni / mix
+    else:  # ni (any f: the mixture f W_NI + (1-f) W_NH)
         Fn = F * n
         M = (ls ** -3 - 1) * Bm + al * (Bm - Fn * Fn.T)
         E, _ = mp.eigsy(M)
@@ -45,7 +45,7 @@ def director_gap(law, F, ls, al, n0):
     if law == 'ideal':
         E, _ = mp.eigsy(Bm); e = sorted([E[i] for i in range(3)])
         return (e[2] - e[1]) / e[2]
-    if law in ('ni', 'mix'):
+    if law == 'ni':
         n = mp.matrix(n0); Fn = F * n
         E, _ = mp.eigsy((ls ** -3 - 1) * Bm + al * (Bm - Fn * Fn.T)); e = sorted([E[i] for i in range(3)])
         return (e[1] - e[0]) / (abs(e[0]) + abs(e[2]))
@@ -72,7 +72,7 @@ hard = [[1, 0, 0, 0, 1, 0, 0, 0, 1], [2, 0, 0, 0, 2 ** -0.5, 0, 0, 0, 2 ** -0.5]
         [1.2, 0.1, -0.3, 0.05, 0.9, 0.2, -0.1, 0.0, 1.05]]
 configs = [
     ('nh', dict()), ('nh-spont', dict(n0=(0.0, 0.6, 0.8))), ('ideal', dict()), ('ni', dict()),
-    ('ni', dict(ls=1.5, al=0.3, n0=(0.48, 0.6, 0.64))), ('mix', dict(f=0.6)), ('ni', dict(al=0.0)),
+    ('ni', dict(ls=1.5, al=0.3, n0=(0.48, 0.6, 0.64))), ('ni', dict(f=0.6)), ('ni', dict(al=0.0)),
 ]
 for law, kw in configs:
     for bulk in (None, 100.0):
@@ -89,7 +89,12 @@ for law, kw in configs:
                     G = list(F); G[k] = x
                     return W_of(law, G, mu, ls, al, f, n0, bulk)
                 P.append(mp.diff(g, mp.mpf(F[k])))
-            opts = '--law %s --lambda-s %r --alpha %r --f %r --n0 %r,%r,%r' % (law, ls, al, f, n0[0], n0[1], n0[2])
+            # only the options the law reads (lce-eval refuses options without effect)
+            opts = '--law %s' % law
+            if law != 'nh': opts += ' --lambda-s %r' % ls
+            if law == 'ni': opts += ' --alpha %r' % al
+            if law == 'ni': opts += ' --f %r' % f
+            if law in ('nh-spont', 'ni'): opts += ' --n0 %r,%r,%r' % n0
             if bulk is not None: opts += ' --bulk %r' % bulk
             cases.append('%s | %s | %s' % (opts, ' '.join(repr(x) for x in F),
                                             ' '.join(mp.nstr(v, 20) for v in [W] + P)))
