@@ -93,7 +93,7 @@ for law, kw in configs:
             opts = '--law %s' % law
             if law != 'nh': opts += ' --lambda-s %r' % ls
             if law == 'ni': opts += ' --alpha %r' % al
-            if law == 'ni': opts += ' --f %r' % f
+            if law in ('ideal', 'ni'): opts += ' --f %r' % f
             if law in ('nh-spont', 'ni'): opts += ' --n0 %r,%r,%r' % n0
             if bulk is not None: opts += ' --bulk %r' % bulk
             cases.append('%s | %s | %s' % (opts, ' '.join(repr(x) for x in F),
