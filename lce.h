@@ -513,7 +513,12 @@ typedef struct lce_tab_exact_ctx {
     const double *seed;   /* 15 values in the frame of F, or NULL */
 } lce_tab_exact_ctx_t;
 LCEDEF lce_result lce_tab_exact_law(const void *ctx, const double F[9], double *W, double P[9], double n[3]);
-LCEDEF void lce_tab_set_interp(lce_table_t *t, int cubic);    /* 1 cubic (default), 0 linear */
+/* interpolation of lce_tab_eval and lce_tab_material: LCE_TAB_SMOOTH (the default when a fitted
+   spline X.lces sits beside the table X.lcet: variational, stress = dW/dF), LCE_TAB_CUBIC (the
+   default otherwise; stress interpolated separately), LCE_TAB_LINEAR */
+enum { LCE_TAB_LINEAR = 0, LCE_TAB_CUBIC = 1, LCE_TAB_SMOOTH = 2 };
+LCEDEF void lce_tab_set_interp(lce_table_t *t, int mode);  /* SMOOTH without a spline: CUBIC */
+LCEDEF int  lce_tab_get_interp(const lce_table_t *t);
 LCEDEF void lce_tab_set_oor_policy(lce_table_t *t, int policy); /* LCE_TAB_OOR_* */
 LCEDEF long lce_tab_out_of_range(const lce_table_t *t);        /* counter since load/reset */
 LCEDEF void lce_tab_reset_out_of_range(const lce_table_t *t);
@@ -522,6 +527,89 @@ LCEDEF void lce_tab_reset_out_of_range(const lce_table_t *t);
    n0 are m's, set n0 first). exact = 1: every evaluation re-minimises. The core applies the bulk
    wrapper and the mixture f. Not concurrently with evaluations. */
 LCEDEF lce_result lce_tab_material(lce_material_t *m, const lce_table_t *t, int exact);
+
+/* ---- smooth evaluation: a C2 spline of W over smooth invariants ------------------------------ */
+typedef struct lce_tab_smooth lce_tab_smooth_t;
+
+typedef struct lce_tab_smooth_options {
+    int n[4];            /* spline intervals along the coordinates x1..x4, default 48, 16, 18, 12 */
+    double delta;        /* scale of the invariants' coordinates near F = I, default 1e-3 */
+    int degree;          /* 2 (quadratic, C1: 3^4 coefficients per evaluation) or 3 (cubic, C2: 4^4),
+                            default 2 */
+    int xmap;            /* x1 = (u + delta)^1/4 - delta^1/4 (1, default) or ln(1 + u/delta) (0) */
+    double grad_weight;  /* weight of the stress data against the energy data, default 0.5 */
+    double reg;          /* weight of the second-difference regulariser along x2..x4, default 1e-4 */
+    double reg1;         /* the same along x1 (< 0: reg), default -1 */
+    int max_iter;        /* CGLS iterations of the fit, default 500 */
+    int extra;           /* extra exactly re-minimised samples (lce_tab_smooth_samples), default 80000 */
+    int extra_angles;    /* and samples uniform in the SI angles (kind 1: n0 near the stretch axes
+                            and the planes of two of them, the box's edges), default 40000 */
+    double extra_l3;     /* largest L3 of the extra samples, default (0) the table's l3_max */
+    uint64_t seed;       /* of the extra samples, default 1 */
+    const double *samples; /* or: nsamples given samples (19 doubles each: F[9], W, P[9], e.g. from
+                            lce_tab_smooth_samples), used instead of generating `extra`; default NULL */
+    long nsamples;
+    int threads;         /* OpenMP threads, 0 = default */
+    lce_tab_progress_fn progress; /* stage 1: samples done (once, at the end), stage 2: CGLS
+                            iteration k of max_iter; nonzero return stops (LCE_ERR_INTERRUPTED,
+                            nothing returned). May be NULL (default) */
+    void *user;
+} lce_tab_smooth_options_t;
+LCEDEF lce_tab_smooth_options_t lce_tab_smooth_options_default(void);
+
+typedef struct lce_tab_smooth_stats {
+    long samples;        /* data points used (table nodes + extra samples) */
+    long coefficients;   /* spline coefficients */
+    int iterations;      /* CGLS iterations run */
+    double rms_W;        /* rms relative energy residual at the samples */
+    double max_W;        /* largest relative energy residual at the samples */
+    double rms_P;        /* rms deviatoric stress residual at the samples, relative to |P| */
+    double seconds;      /* wall time of the fit */
+} lce_tab_smooth_stats_t;
+
+/* lce_tab_smooth_samples: n exactly re-minimised samples (19 doubles each: F[9], W, P[9]) at
+   random isochoric F (half with L3 uniform in [1, l3max], half with L3 - 1 log-uniform down to
+   1e-4 (l3max - 1); t uniform; kind 0: random rotations on both sides, kind 1: the SI test
+   deformation with theta, phi uniform in [0, pi/2], a random rotation on the left); one CG from
+   the table's nearest microstructure, the seedless search when that lands above the cubic table
+   value. Deterministic (point k from lce_rng_split(seed, k)). */
+LCEDEF lce_result lce_tab_smooth_samples(double *out, long n, const lce_table_t *t, uint64_t seed,
+                                         double l3max, int kind, int threads);
+/* lce_tab_smooth_fit: fit the spline to a complete table's energies and stresses (and to
+   opt->extra exact samples). Deterministic (any thread count). Cost: ~10 min on 2 cores.
+   Returns LCE_OK, LCE_ERR_ARGS (incomplete table), LCE_ERR_NOMEM. */
+LCEDEF lce_result lce_tab_smooth_fit(lce_tab_smooth_t **out, const lce_table_t *t,
+                                     const lce_tab_smooth_options_t *opt, lce_tab_smooth_stats_t *st);
+LCEDEF void lce_tab_smooth_free(lce_tab_smooth_t *s);
+/* File: magic "\x89LCES\r\n\x1a", header, coefficients, FNV-1a checksum (little-endian only).
+   load checks the checksum and, if t != NULL, that the parameters match the table's. */
+LCEDEF lce_result lce_tab_smooth_save(const lce_tab_smooth_t *s, const char *path);
+LCEDEF lce_result lce_tab_smooth_load(lce_tab_smooth_t **out, const char *path, const lce_table_t *t,
+                                      char *err, size_t errlen);
+
+/* lce_tab_smooth_eval: W and P = dW/dF (exactly: P is the derivative of the W returned) at any
+   F with det F > 0 (n0 NULL = x). W(s F) = s^2 W(F) off det F = 1, as the table's stresses.
+   P may be NULL. Thread-safe, no allocation; ~0.15 us. Out of the table's range (largest
+   stretch of the isochoric F above l3_max): the policy of lce_tab_smooth_set_oor.
+   Returns LCE_OK, LCE_ERR_INVERTED (det F <= 0), LCE_ERR_NAN, LCE_ERR_ARGS. */
+LCEDEF lce_result lce_tab_smooth_eval(const lce_tab_smooth_t *s, const double n0[3], const double F[9],
+                                      double *W, double P[9]);
+/* LCE_TAB_OOR_CLAMP (default here): the spline's C1 continuation (continuous W and P);
+   LCE_TAB_OOR_EXACT: lce_tab_exact on the table given (not continuous at the edge);
+   LCE_TAB_OOR_NI: W_NI (not continuous). Each occurrence counts in lce_tab_smooth_out_of_range. */
+LCEDEF void lce_tab_smooth_set_oor(lce_tab_smooth_t *s, int policy, const lce_table_t *t);
+LCEDEF long lce_tab_smooth_out_of_range(const lce_tab_smooth_t *s);
+LCEDEF void lce_tab_smooth_reset_out_of_range(const lce_tab_smooth_t *s);
+
+/* lce_tab_smooth_material: as lce_tab_material, with the smooth evaluator: m->law = R1/R2,
+   m->lambda_s, m->alpha from the table, m->relaxed(_ctx); m->n0 and m->mu are read at this call.
+   The director (n != NULL) comes from the table's nearest microstructure (lce_tab_eval).
+   t may be NULL (then no director: n = the top eigenvector of F F^T). The context lives in s. */
+LCEDEF lce_result lce_tab_smooth_material(lce_material_t *m, const lce_tab_smooth_t *s, const lce_table_t *t);
+
+/* the invariant coordinates x[4] of F with n0 (unit), and dx/dF (4 x 9, may be NULL) */
+LCEDEF void lce_tab_smooth_coords(const lce_tab_smooth_t *s, const double n0[3], const double F[9],
+                                  double x[4], double dxdF[36]);
 
 
 /* ======================================================================================
@@ -3363,8 +3451,9 @@ struct lce_table {
     double *W, *P, *ms;      /* npts, 9 npts, 15 npts */
     unsigned char *ord, *stage;
     uint32_t *imp;
-    int cubic, oor;
+    int cubic, oor;          /* interpolation LCE_TAB_LINEAR / CUBIC / SMOOTH, out-of-range policy */
     long *oor_count;         /* separately allocated: mutable through const tables */
+    lce_tab_smooth_t *smooth; /* the smooth (variational) evaluator, owned; NULL if none */
     lce__tab_view *views;    /* LCE__TAB_MAXVIEW */
     int nviews;
 };
@@ -3446,6 +3535,7 @@ LCEDEF void lce_tab_free(lce_table_t *t)
     if (t->imp) LCE_FREE(t->imp);
     if (t->oor_count) LCE_FREE(t->oor_count);
     if (t->views) LCE_FREE(t->views);
+    lce_tab_smooth_free(t->smooth);
     LCE_FREE(t);
 }
 
@@ -3636,7 +3726,12 @@ static void lce__tab_micro_fill(lce_tab_micro_t *mi, int order, const double F[9
     lce_lam2_variants(mi->Lv, mi->vf, F, l);
 }
 
-LCEDEF void lce_tab_set_interp(lce_table_t *t, int cubic) { if (t) t->cubic = cubic ? 1 : 0; }
+LCEDEF void lce_tab_set_interp(lce_table_t *t, int mode)
+{
+    if (!t) return;
+    t->cubic = mode == LCE_TAB_SMOOTH ? (t->smooth ? LCE_TAB_SMOOTH : LCE_TAB_CUBIC) : mode ? LCE_TAB_CUBIC : LCE_TAB_LINEAR;
+}
+LCEDEF int lce_tab_get_interp(const lce_table_t *t) { return t ? t->cubic : -1; }
 LCEDEF void lce_tab_set_oor_policy(lce_table_t *t, int policy) { if (t && policy >= 0 && policy <= 2) t->oor = policy; }
 LCEDEF long lce_tab_out_of_range(const lce_table_t *t)
 {
@@ -3648,7 +3743,7 @@ LCEDEF long lce_tab_out_of_range(const lce_table_t *t)
 #else
     v = *t->oor_count;
 #endif
-    return v;
+    return v + (t->smooth ? lce_tab_smooth_out_of_range(t->smooth) : 0);
 }
 LCEDEF void lce_tab_reset_out_of_range(const lce_table_t *t)
 {
@@ -3659,6 +3754,7 @@ LCEDEF void lce_tab_reset_out_of_range(const lce_table_t *t)
 #else
     *t->oor_count = 0;
 #endif
+    if (t->smooth) lce_tab_smooth_reset_out_of_range(t->smooth);
 }
 static void lce__tab_count_oor(const lce_table_t *t)
 {
@@ -3677,6 +3773,21 @@ LCEDEF lce_result lce_tab_eval(const lce_table_t *t, const double n0[3], const d
     long inear;
     lce_result r;
     if (!t || !F) return LCE_ERR_ARGS;
+    if (t->cubic == LCE_TAB_SMOOTH) { /* W, P from the spline; a microstructure from the nearest node */
+        r = lce_tab_smooth_eval(t->smooth, n0, F, W, P);
+        if (r != LCE_OK || !micro) return r;
+        r = lce_inv_decompose(F, n0, v, L, R1, R2);
+        if (r != LCE_OK) return r;
+        if (v[1] > t->l3max) v[1] = t->l3max;
+        lce__tab_interp(t, v, &w, NULL, &inear);
+        {
+            double l[15];
+            lce__lam_rotate(l, t->ms + 15 * inear, R1);
+            lce__tab_micro_fill(micro, t->ord[inear], F, l);
+            micro->out_of_range = L[2] > t->l3max;
+        }
+        return LCE_OK;
+    }
     r = lce_inv_decompose(F, n0, v, L, R1, R2);
     if (r != LCE_OK) return r;
     det = L[0] * L[1] * L[2];
@@ -3873,6 +3984,7 @@ LCEDEF lce_result lce_tab_material(lce_material_t *m, const lce_table_t *t_in, i
     double n0[3];
     int i;
     if (!m || !t) return LCE_ERR_ARGS;
+    if (!exact && t->cubic == LCE_TAB_SMOOTH) return lce_tab_smooth_material(m, t->smooth, t);
     memcpy(n0, m->n0, sizeof n0);
     if (!(lce_v3_normalize(n0) > 0)) { n0[0] = 1; n0[1] = n0[2] = 0; }
     for (i = 0; i < t->nviews; i++) {
@@ -4458,7 +4570,1003 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
     }
     fclose(f);
 #undef LCE__ERR
+    /* the smooth evaluator fitted to this table, if it sits beside it ("X.lcet" -> "X.lces"):
+       it becomes the default interpolation */
+    {
+        size_t n = strlen(path);
+        char *sp = (char *)LCE_MALLOC(n + 6);
+        if (sp) {
+            memcpy(sp, path, n + 1);
+            if (n > 5 && !strcmp(sp + n - 5, ".lcet")) sp[n - 1] = 's'; else strcat(sp, ".lces");
+            if (lce_tab_smooth_load(&t->smooth, sp, t, NULL, 0) == LCE_OK) t->cubic = LCE_TAB_SMOOTH;
+            else t->smooth = NULL;
+            LCE_FREE(sp);
+        }
+    }
     *out = t;
+    return LCE_OK;
+}
+
+/* ---- 7.6 smooth (variational) evaluation: a spline of W over smooth invariants -------------------
+   WHY. The interpolant over (t, L3, theta, phi) is not a function of F where those coordinates are
+   singular (equal stretches, theta = pi/2, F = I): its stress jumps there (1e-3 for steps of
+   1e-8), and its stress is interpolated apart from its energy, so it is not dW/dF anywhere
+   (median mismatch 6e-5, 95th percentile 5e-2). Here W is one C1 function of F, P its derivative.
+   INVARIANTS. With Cb = J^-2/3 F^T F (J = det F) and the unit director n0:
+       I1 = tr Cb, T2 = tr Cb^2, I2 = (I1^2 - T2)/2 (= tr Cb^-1 as det Cb = 1), a = Cb n0,
+       I4 = n0.a, I5 = a.a,
+   polynomials in Cb: no eigen-solve, no singular set. Every transversely isotropic smooth W(Cb)
+   is a smooth function of them (Schwarz's theorem; I3 = 1). Coordinates (d = opt.delta = 1e-3):
+       u = I1 + I2 - 6 >= 0,  v = I1 - I2,  D = |Cb - I|^2 = T2 - 2 I1 + 3,
+       p = I4 - 1,  r = I5 - I4^2 = |(I - n0 n0) Cb n0|^2 >= 0,
+       x1 = (u + d)^1/4 - d^1/4 (opt.xmap = 1; 0: ln(1 + u/d)),  x2 = v (u + d)^-3/2,
+       x3 = p (D + d)^-1/2,  x4 = r/(D + d).
+   (x1..x4) is a diffeomorphic image of (I1, I2, I4, I5). Near I, u ~ 4 J2 and v ~ 8/3 J3 of the
+   log strain, so x1 ~ sqrt|strain| resolves small strains, x2 ~ the Lode parameter, x3 ~ the
+   cosine of n0 to the stretch axis, x4 ~ the shear coupling of n0; the admissible set is close to
+   the box x1 in [0, x1(L3 = l3_max, t = 0)], |x2| <= 0.14, |x3| <= 1, x4 in [0, 1/2] except
+   within d of I, where x2..x4 shrink to 0 (so F = I is one point, W is continuous there).
+   SPLINE. A tensor-product uniform B-spline f(x) of degree 2 (default: C1, 3^4 coefficients per
+   evaluation) or 3 (C2, 4^4) on the box (n[a] intervals, n[a] + degree coefficients per axis);
+   beyond the box each 1-D basis continues linearly from its edge value and slope, so f stays C1.
+   W(F) = J^2/3 f(x(F)) (degree-2 homogeneous off det F = 1, as the laminate stresses of the
+   table: P:F = 2W), and with S = df/dCb (symmetric),
+       df/dCb = (f_I1 + I1 f_I2) I + (2 f_T2 - f_I2) Cb + f_I4 n0 n0 + f_I5 (n0 a + a n0),
+       P = 2 F S + 2/3 J^2/3 (f - S:Cb) F^-T        (exact: P = dW/dF to round-off).
+   lce_law_pk1's bulk wrapper then projects P as for any law.
+   FIT. The coefficients minimise, over the table's nodes (the L3 = 1 slice counted once) and
+   exactly re-minimised samples (lce_tab_smooth_samples: `extra` at random frames, `extra_angles`
+   uniform in the SI angles, which covers the box's edges x3 = +-1, x4 = 0; half of each at small
+   strains; one CG from the nearest node's microstructure, the full multi-start search when that
+   lands above the cubic value), sum_i [ (f_i - W_i)^2 + g^2 |dev(P_f,i - P_i)|^2 ] / W_i^2
+   + sum_a reg_a |D2_a c|^2: dev the deviatoric projection (the table's P is dW/dF at the
+   minimiser), D2_a the second differences of the coefficients along axis a (they fix the
+   coefficients no admissible F reaches; reg = 1e-3 biases the energy by ~2e-3 where W curves in
+   x1, 1e-5 lets the stress wiggle near the edges; 1e-4 is the default). Solved by CGLS with
+   column scaling from the quasi-interpolant start c_j = sum_i B_j(x_i) W_i / sum_i B_j(x_i) (CGLS
+   alone is slow on the smooth error components). The shipped fit:
+       lce-smooth --seed 7 results/r2_ls2_a0.05.lcet -o results/r2_ls2_a0.05.lces
+   48 x 16 x 18 x 12 intervals (252000 coefficients, 2 MB), 80000 + 40000 samples, 500 iterations,
+   ~10 min on 2 shared cores. At 1000 held-out F (validate_smooth): energy error mean 1.0e-4, max
+   1.3e-3 (cubic route 2.8e-4, 3.6e-3); deviatoric stress error mean 0.36%, max 15% near equal
+   stretches at L3 ~ 3.6 (cubic 0.21%, 3.7%). Known weakness: a uniform grid in x1 does not
+   resolve the soft plateau's onset around the ground state (stripe stress within 3e-2 of the
+   analytic plateau, cubic route 1e-2; W(Ls) 8e-4 below 3/2).
+   RANGE. The data cover L3 <= l3_max; beyond it (largest eigenvalue of Cb > l3_max^2, tested by
+   I1 > l3_max^2 first, which is necessary) the out-of-range policy applies and is counted.
+   COST. ~70 flops and 3 square roots for the invariants, ~300 multiply-adds for the spline
+   (value and 4 partials), ~60 for the stress; no eigen-solve, no allocation, branches only on
+   the degree and the range. ~150 ns (CPU, 2.1 GHz, -O2) per evaluation, 13x below the cubic
+   route. ---------------------------------------------------------------------------------------- */
+
+#if defined(__GNUC__) || defined(__clang__)
+#define LCE__TSM_INLINE static __inline__ __attribute__((always_inline))
+#else
+#define LCE__TSM_INLINE static
+#endif
+#define LCE__TSM_MAXVIEW 16
+typedef struct lce__tsm_view {
+    const lce_tab_smooth_t *s;
+    const lce_table_t *t;
+    double n0[3], mu_scale;
+} lce__tsm_view;
+
+struct lce_tab_smooth {
+    int order, n[4], N[4];     /* intervals, coefficients per axis (n + degree) */
+    int deg, K, xmap;          /* degree, stencil width deg + 1, x1 map */
+    double mu, ls, alpha, l3max, delta, d4;  /* d4 = delta^1/4 */
+    double lo[4], hi[4], h[4], ih[4];
+    double *c;                 /* N0 N1 N2 N3, axis 0 fastest */
+    int oor;
+    const lce_table_t *oor_table;
+    long *oor_count;
+    lce__tsm_view views[LCE__TSM_MAXVIEW];
+    int nviews;
+};
+
+LCEDEF lce_tab_smooth_options_t lce_tab_smooth_options_default(void)
+{
+    lce_tab_smooth_options_t o;
+    memset(&o, 0, sizeof o);
+    o.n[0] = 48; o.n[1] = 16; o.n[2] = 18; o.n[3] = 12;
+    o.delta = 1e-3;
+    o.degree = 2;
+    o.xmap = 1;
+    o.grad_weight = 0.5;
+    o.reg = 1e-4;
+    o.reg1 = -1;
+    o.max_iter = 500;
+    o.extra = 80000;
+    o.extra_angles = 40000;
+    o.extra_l3 = 0;
+    o.seed = 1;
+    return o;
+}
+
+/* ---- coordinates ---- */
+typedef struct lce__tsm_inv {
+    double J23, Cb[9], a[3], I1, I4, u, v, D;
+    double iu, iu15, iD, iD05;  /* 1/(u+d), (u+d)^-3/2, 1/(D+d), (D+d)^-1/2 */
+    double dx0;                 /* dx1/du */
+    double x[4];
+} lce__tsm_inv;
+
+LCE__TSM_INLINE void lce__tsm_invariants(double delta, double d4, int xmap, const double n0[3], const double F[9],
+                                         double J, lce__tsm_inv *q)
+{
+    double C[9], d, k, T2, I2, I5, sq, sD;
+    int i;
+    /* C = F^T F (symmetric: 6 products of columns) */
+    C[0] = F[0] * F[0] + F[3] * F[3] + F[6] * F[6];
+    C[4] = F[1] * F[1] + F[4] * F[4] + F[7] * F[7];
+    C[8] = F[2] * F[2] + F[5] * F[5] + F[8] * F[8];
+    C[1] = C[3] = F[0] * F[1] + F[3] * F[4] + F[6] * F[7];
+    C[2] = C[6] = F[0] * F[2] + F[3] * F[5] + F[6] * F[8];
+    C[5] = C[7] = F[1] * F[2] + F[4] * F[5] + F[7] * F[8];
+    d = J - 1;
+    /* J^2/3: the series to d^3 when |d| < 1e-6 (error ~d^4 < 1e-24: the wrapper hands over
+       isochoric F), else cbrt */
+    q->J23 = fabs(d) < 1e-6 ? 1 + d * (2.0 / 3.0 + d * (-1.0 / 9.0 + d * (4.0 / 81.0))) : cbrt(J * J);
+    k = 1.0 / q->J23;
+    for (i = 0; i < 9; i++) q->Cb[i] = k * C[i];
+    q->I1 = q->Cb[0] + q->Cb[4] + q->Cb[8];
+    T2 = q->Cb[0] * q->Cb[0] + q->Cb[4] * q->Cb[4] + q->Cb[8] * q->Cb[8] +
+         2 * (q->Cb[1] * q->Cb[1] + q->Cb[2] * q->Cb[2] + q->Cb[5] * q->Cb[5]);
+    I2 = 0.5 * (q->I1 * q->I1 - T2);
+    lce_m3_mv(q->a, q->Cb, n0);
+    q->I4 = lce_v3_dot(n0, q->a);
+    I5 = lce_v3_dot(q->a, q->a);
+    q->u = q->I1 + I2 - 6;
+    q->v = q->I1 - I2;
+    q->D = T2 - 2 * q->I1 + 3;
+    if (q->u < 0) q->u = 0; /* round-off near I */
+    if (q->D < 0) q->D = 0;
+    sq = sqrt(q->u + delta);
+    q->iu15 = 1.0 / ((q->u + delta) * sq);
+    q->iu = q->iu15 * sq;
+    sD = sqrt(q->D + delta);
+    q->iD05 = 1.0 / sD;
+    q->iD = q->iD05 * q->iD05;
+    if (xmap) { double r4 = sqrt(sq); q->x[0] = r4 - d4; q->dx0 = 0.25 * r4 * q->iu; }
+    else { q->x[0] = log1p(q->u / delta); q->dx0 = q->iu; }
+    q->x[1] = q->v * q->iu15;
+    q->x[2] = (q->I4 - 1) * q->iD05;
+    q->x[3] = (I5 - q->I4 * q->I4) * q->iD;
+}
+
+/* df/dCb (symmetric S) from the partials g[4] = df/dx */
+LCE__TSM_INLINE void lce__tsm_dCb(const lce__tsm_inv *q, const double n0[3], const double g[4], double S[9])
+{
+    double gu = g[0] * q->dx0 - 1.5 * g[1] * q->x[1] * q->iu, gv = g[1] * q->iu15;
+    double gD = -0.5 * g[2] * q->x[2] * q->iD - g[3] * q->x[3] * q->iD;
+    double gp = g[2] * q->iD05, gr = g[3] * q->iD;
+    double gI1 = gu + gv - 2 * gD, gI2 = gu - gv, gT2 = gD, gI4 = gp - 2 * q->I4 * gr, gI5 = gr;
+    double cI = gI1 + gI2 * q->I1, cC = 2 * gT2 - gI2;
+    int i, j;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++)
+            S[3 * i + j] = cC * q->Cb[3 * i + j] + gI4 * n0[i] * n0[j] + gI5 * (n0[i] * q->a[j] + q->a[i] * n0[j]);
+    S[0] += cI; S[4] += cI; S[8] += cI;
+}
+
+/* P = 2 F S + 2/3 J^2/3 (f - S:Cb) F^-T */
+LCE__TSM_INLINE void lce__tsm_pk1(const double F[9], const lce__tsm_inv *q, const double S[9], double f, double P[9])
+{
+    double cof[9], J, sc = 0, c;
+    int i;
+    for (i = 0; i < 9; i++) sc += S[i] * q->Cb[i];
+    lce_m3_mul(P, F, S);
+    lce_m3_cof(cof, F);
+    J = F[0] * cof[0] + F[1] * cof[1] + F[2] * cof[2];
+    c = (2.0 / 3.0) * q->J23 * (f - sc) / J;
+    for (i = 0; i < 9; i++) P[i] = 2 * P[i] + c * cof[i];
+}
+
+/* 1-D B-spline stencil on axis a (degree 2 or 3): first coefficient index, value and derivative
+   weights (derivative per unit of x), linear continuation outside [lo, hi]. Unused entries 0. */
+static int lce__tsm_stencil(const lce_tab_smooth_t *s, int a, double x, double w[4], double dw[4])
+{
+    double sx = (x - s->lo[a]) * s->ih[a], sc = sx, e, u, u2, u3, m, ih = s->ih[a];
+    int i, n = s->n[a];
+    if (sc < 0) sc = 0;
+    if (sc > n) sc = n;
+    i = (int)sc;
+    if (i > n - 1) i = n - 1;
+    u = sc - i; e = sx - sc;
+    u2 = u * u; m = 1 - u;
+    if (s->deg == 2) {
+        dw[0] = -m; dw[1] = 1 - 2 * u; dw[2] = u; dw[3] = 0;
+        w[0] = 0.5 * m * m + dw[0] * e;
+        w[1] = 0.5 + u - u2 + dw[1] * e;
+        w[2] = 0.5 * u2 + dw[2] * e;
+        w[3] = 0;
+    } else {
+        u3 = u2 * u;
+        dw[0] = -0.5 * m * m;
+        dw[1] = 1.5 * u2 - 2 * u;
+        dw[2] = -1.5 * u2 + u + 0.5;
+        dw[3] = 0.5 * u2;
+        w[0] = m * m * m / 6 + dw[0] * e;
+        w[1] = (3 * u3 - 6 * u2 + 4) / 6 + dw[1] * e;
+        w[2] = (-3 * u3 + 3 * u2 + 3 * u + 1) / 6 + dw[2] * e;
+        w[3] = u3 / 6 + dw[3] * e;
+    }
+    dw[0] *= ih; dw[1] *= ih; dw[2] *= ih; dw[3] *= ih;
+    return i;
+}
+
+/* quadratic stencil (branch-free clamp; the same weights as lce__tsm_stencil for degree 2) */
+LCE__TSM_INLINE int lce__tsm_st2(const lce_tab_smooth_t *s, int a, double x, double w[4], double dw[4])
+{
+    double sx = (x - s->lo[a]) * s->ih[a], n = (double)s->n[a], sc, u, e, m, ih = s->ih[a];
+    int i;
+    sc = sx < 0 ? 0 : sx;
+    sc = sc > n ? n : sc;
+    i = (int)sc;
+    i -= i == s->n[a];
+    u = sc - i; e = sx - sc; m = 1 - u;
+    dw[0] = -m; dw[1] = 1 - 2 * u; dw[2] = u;
+    w[0] = 0.5 * m * m + dw[0] * e;
+    w[1] = 0.5 + u - u * u + dw[1] * e;
+    w[2] = 0.5 * u * u + dw[2] * e;
+    dw[0] *= ih; dw[1] *= ih; dw[2] *= ih;
+    return i;
+}
+
+/* quadratic: f and its 4 partials, 3^4 coefficients, contracted axis by axis */
+LCE__TSM_INLINE double lce__tsm_spline2(const lce_tab_smooth_t *s, double w[4][4], double dw[4][4],
+                               const double *c, double g[4])
+{
+    const long s1 = s->N[0], s2 = s1 * s->N[1], s3 = s2 * s->N[2];
+    double V = 0, G0 = 0, G1 = 0, G2 = 0, G3 = 0;
+    int j1, j2, j3;
+    for (j3 = 0; j3 < 3; j3++) {
+        double S = 0, S0 = 0, S1 = 0, S2 = 0;
+        for (j2 = 0; j2 < 3; j2++) {
+            double R = 0, R0 = 0, R1 = 0;
+            const double *row = c + j2 * s2 + j3 * s3;
+            for (j1 = 0; j1 < 3; j1++, row += s1) {
+                double r = w[0][0] * row[0] + w[0][1] * row[1] + w[0][2] * row[2];
+                double dr = dw[0][0] * row[0] + dw[0][1] * row[1] + dw[0][2] * row[2];
+                R += w[1][j1] * r; R0 += w[1][j1] * dr; R1 += dw[1][j1] * r;
+            }
+            S += w[2][j2] * R; S0 += w[2][j2] * R0; S1 += w[2][j2] * R1; S2 += dw[2][j2] * R;
+        }
+        V += w[3][j3] * S; G0 += w[3][j3] * S0; G1 += w[3][j3] * S1; G2 += w[3][j3] * S2; G3 += dw[3][j3] * S;
+    }
+    g[0] = G0; g[1] = G1; g[2] = G2; g[3] = G3;
+    return V;
+}
+
+/* f and its 4 partials at x */
+static double lce__tsm_spline(const lce_tab_smooth_t *s, const double x[4], double g[4])
+{
+    double w[4][4], dw[4][4], V = 0, G0 = 0, G1 = 0, G2 = 0, G3 = 0;
+    int i[4], a, j1, j2, j3;
+    const double *c = s->c;
+    if (s->deg == 2) {
+        i[0] = lce__tsm_st2(s, 0, x[0], w[0], dw[0]);
+        i[1] = lce__tsm_st2(s, 1, x[1], w[1], dw[1]);
+        i[2] = lce__tsm_st2(s, 2, x[2], w[2], dw[2]);
+        i[3] = lce__tsm_st2(s, 3, x[3], w[3], dw[3]);
+        c += i[0] + (long)s->N[0] * (i[1] + (long)s->N[1] * (i[2] + (long)s->N[2] * i[3]));
+        return lce__tsm_spline2(s, w, dw, c, g);
+    }
+    for (a = 0; a < 4; a++) i[a] = lce__tsm_stencil(s, a, x[a], w[a], dw[a]);
+    c += i[0] + (long)s->N[0] * (i[1] + (long)s->N[1] * (i[2] + (long)s->N[2] * i[3]));
+    for (j3 = 0; j3 < 4; j3++) {
+        double S = 0, S0 = 0, S1 = 0, S2 = 0;
+        for (j2 = 0; j2 < 4; j2++) {
+            double R = 0, R0 = 0, R1 = 0;
+            for (j1 = 0; j1 < 4; j1++) {
+                const double *row = c + (long)s->N[0] * (j1 + (long)s->N[1] * (j2 + (long)s->N[2] * j3));
+                double r = w[0][0] * row[0] + w[0][1] * row[1] + w[0][2] * row[2] + w[0][3] * row[3];
+                double dr = dw[0][0] * row[0] + dw[0][1] * row[1] + dw[0][2] * row[2] + dw[0][3] * row[3];
+                R += w[1][j1] * r; R0 += w[1][j1] * dr; R1 += dw[1][j1] * r;
+            }
+            S += w[2][j2] * R; S0 += w[2][j2] * R0; S1 += w[2][j2] * R1; S2 += dw[2][j2] * R;
+        }
+        V += w[3][j3] * S; G0 += w[3][j3] * S0; G1 += w[3][j3] * S1; G2 += w[3][j3] * S2; G3 += dw[3][j3] * S;
+    }
+    g[0] = G0; g[1] = G1; g[2] = G2; g[3] = G3;
+    return V;
+}
+
+LCEDEF void lce_tab_smooth_coords(const lce_tab_smooth_t *s, const double n0[3], const double F[9],
+                                  double x[4], double dxdF[36])
+{
+    lce__tsm_inv q;
+    double x0[3] = {1, 0, 0};
+    int m;
+    lce__tsm_invariants(s ? s->delta : 1e-3, s ? s->d4 : sqrt(sqrt(1e-3)), s ? s->xmap : 1, n0 ? n0 : x0, F,
+                        lce_m3_det(F), &q);
+    memcpy(x, q.x, sizeof q.x);
+    if (dxdF)
+        for (m = 0; m < 4; m++) {
+            double g[4] = {0, 0, 0, 0}, S[9];
+            g[m] = 1;
+            lce__tsm_dCb(&q, n0 ? n0 : x0, g, S);
+            lce__tsm_pk1(F, &q, S, 0.0, dxdF + 9 * m);
+            /* f = 0 with the homogeneous factor: dx/dF = J^-2/3 (that) */
+            {
+                int k;
+                for (k = 0; k < 9; k++) dxdF[9 * m + k] /= q.J23;
+            }
+        }
+}
+
+static void lce__tsm_count_oor(const lce_tab_smooth_t *s)
+{
+#ifdef _OPENMP
+#pragma omp atomic
+    (*s->oor_count)++;
+#else
+    (*s->oor_count)++;
+#endif
+}
+
+/* largest eigenvalue of the isochoric Cb exceeds l3max^2? (I1 > l3max^2 is necessary) */
+static int lce__tsm_out(const lce_tab_smooth_t *s, const lce__tsm_inv *q)
+{
+    double L2 = s->l3max * s->l3max, w[3], V[9];
+    if (q->I1 <= L2 * (1 + 1e-12)) return 0;
+    lce_eig3_sym_fast(q->Cb, w, V, NULL);
+    return w[2] > L2 * (1 + 1e-12);
+}
+
+LCEDEF lce_result lce_tab_smooth_eval(const lce_tab_smooth_t *s, const double n0[3], const double F[9],
+                                      double *W, double P[9])
+{
+    static const double x0[3] = {1, 0, 0};
+    const double *n = n0 ? n0 : x0;
+    lce__tsm_inv q;
+    double f, g[4], S[9], J;
+    if (!s || !F) return LCE_ERR_ARGS;
+    J = lce_m3_det(F);
+    if (!(J > 0 && J < HUGE_VAL)) return J <= 0 ? LCE_ERR_INVERTED : LCE_ERR_NAN;
+    lce__tsm_invariants(s->delta, s->d4, s->xmap, n, F, J, &q);
+    if (lce__tsm_out(s, &q)) {
+        lce__tsm_count_oor(s);
+        if (s->oor == LCE_TAB_OOR_EXACT && s->oor_table)
+            return lce_tab_exact(s->oor_table, n0, F, NULL, W, P, NULL, NULL);
+        if (s->oor == LCE_TAB_OOR_NI) {
+            double w = lce_ni_eval(s->mu, s->ls, s->alpha, n, F, P, NULL);
+            if (W) *W = w;
+            return LCE_OK;
+        }
+    }
+    f = lce__tsm_spline(s, q.x, g);
+    if (W) *W = q.J23 * f;
+    if (P) {
+        lce__tsm_dCb(&q, n, g, S);
+        lce__tsm_pk1(F, &q, S, f, P);
+    }
+    return LCE_OK;
+}
+
+LCEDEF void lce_tab_smooth_set_oor(lce_tab_smooth_t *s, int policy, const lce_table_t *t)
+{
+    if (!s || policy < 0 || policy > 2) return;
+    s->oor = policy;
+    s->oor_table = t;
+}
+LCEDEF long lce_tab_smooth_out_of_range(const lce_tab_smooth_t *s)
+{
+    long v;
+    if (!s) return 0;
+#ifdef _OPENMP
+#pragma omp atomic read
+    v = *s->oor_count;
+#else
+    v = *s->oor_count;
+#endif
+    return v;
+}
+LCEDEF void lce_tab_smooth_reset_out_of_range(const lce_tab_smooth_t *s)
+{
+    if (!s) return;
+#ifdef _OPENMP
+#pragma omp atomic write
+    *s->oor_count = 0;
+#else
+    *s->oor_count = 0;
+#endif
+}
+
+static lce_result lce__tsm_alloc(lce_tab_smooth_t **out, const int n[4], int deg)
+{
+    lce_tab_smooth_t *s;
+    long nc;
+    int a;
+    for (a = 0; a < 4; a++) if (n[a] < 1 || n[a] > 4096) return LCE_ERR_ARGS;
+    if (deg != 2 && deg != 3) return LCE_ERR_ARGS;
+    s = (lce_tab_smooth_t *)LCE_MALLOC(sizeof *s);
+    if (!s) return LCE_ERR_NOMEM;
+    memset(s, 0, sizeof *s);
+    s->deg = deg; s->K = deg + 1;
+    for (a = 0; a < 4; a++) { s->n[a] = n[a]; s->N[a] = n[a] + deg; }
+    nc = (long)s->N[0] * s->N[1] * s->N[2] * s->N[3];
+    s->c = (double *)LCE_MALLOC(sizeof(double) * (size_t)nc);
+    s->oor_count = (long *)LCE_MALLOC(sizeof(long));
+    if (!s->c || !s->oor_count) { LCE_FREE(s->c); LCE_FREE(s->oor_count); LCE_FREE(s); return LCE_ERR_NOMEM; }
+    memset(s->c, 0, sizeof(double) * (size_t)nc);
+    *s->oor_count = 0;
+    s->oor = LCE_TAB_OOR_CLAMP;
+    *out = s;
+    return LCE_OK;
+}
+
+LCEDEF void lce_tab_smooth_free(lce_tab_smooth_t *s)
+{
+    if (!s) return;
+    LCE_FREE(s->c);
+    LCE_FREE(s->oor_count);
+    LCE_FREE(s);
+}
+
+/* box of the coordinates: x1 over [0, x1(u of the table's largest stretch at t = 0)],
+   x2, x3, x4 over the bounds of the admissible set (|x2| <= 0.14 near I, |x3| <= 1, 0 <= x4 <= 1/2) */
+static void lce__tsm_box(lce_tab_smooth_t *s)
+{
+    double L = s->l3max, c3 = L * L, c1 = 1.0 / (c3 * c3);
+    double I1 = c1 + 2 * c3, I2 = 1 / c1 + 2 / c3;
+    double um = I1 + I2 - 6;
+    int a;
+    s->d4 = sqrt(sqrt(s->delta));
+    s->lo[0] = 0; s->hi[0] = s->xmap ? sqrt(sqrt(um + s->delta)) - sqrt(sqrt(s->delta)) : log1p(um / s->delta);
+    s->lo[1] = -0.14; s->hi[1] = 0.14;
+    s->lo[2] = -1; s->hi[2] = 1;
+    s->lo[3] = 0; s->hi[3] = 0.5;
+    for (a = 0; a < 4; a++) { s->h[a] = (s->hi[a] - s->lo[a]) / s->n[a]; s->ih[a] = 1.0 / s->h[a]; }
+}
+
+/* ---- the fit ---- */
+typedef struct lce__tsm_sample {
+    int i[4];
+    double w[4][4], dw[4][4];
+    double wv;          /* weight of the energy row (1/W) */
+    double Wt;          /* target energy */
+    double dx[36];      /* dx/dF (deviatoric) */
+    double Pt[9];       /* target deviatoric stress */
+} lce__tsm_sample;
+
+typedef struct lce__tsm_fit {
+    const lce_tab_smooth_t *s;
+    lce__tsm_sample *sm;
+    long ns, nc;
+    double g, reg[4];   /* stress weight, regulariser per axis */
+    const double *dsc;  /* column scaling */
+    double *buf;        /* LCE__TSM_CHUNKS x nc: per-chunk sums of the adjoint */
+} lce__tsm_fit;
+#define LCE__TSM_CHUNKS 4 /* fixed: the fit does not depend on the thread count */
+
+static long lce__tsm_base(const lce_tab_smooth_t *s, const int i[4], int j0, int j1, int j2, int j3)
+{
+    return (i[0] + j0) + (long)s->N[0] * ((i[1] + j1) + (long)s->N[1] * ((i[2] + j2) + (long)s->N[2] * (i[3] + j3)));
+}
+
+/* rows: per sample 1 energy row + 9 stress rows; then 4 nc regulariser rows (second differences,
+   zero rows at the ends). y = A D x */
+static void lce__tsm_apply(const lce__tsm_fit *F, const double *x, double *y)
+{
+    const lce_tab_smooth_t *s = F->s;
+    const int K = s->K;
+    long k, j;
+    int a;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (k = 0; k < F->ns; k++) {
+        const lce__tsm_sample *p = &F->sm[k];
+        double V = 0, G[4] = {0, 0, 0, 0};
+        int j0, j1, j2, j3, c;
+        for (j3 = 0; j3 < K; j3++)
+            for (j2 = 0; j2 < K; j2++)
+                for (j1 = 0; j1 < K; j1++)
+                    for (j0 = 0; j0 < K; j0++) {
+                        long id = lce__tsm_base(s, p->i, j0, j1, j2, j3);
+                        double cx = x[id] * F->dsc[id];
+                        double w01 = p->w[0][j0] * p->w[1][j1], w23 = p->w[2][j2] * p->w[3][j3];
+                        V += w01 * w23 * cx;
+                        G[0] += p->dw[0][j0] * p->w[1][j1] * w23 * cx;
+                        G[1] += p->w[0][j0] * p->dw[1][j1] * w23 * cx;
+                        G[2] += w01 * p->dw[2][j2] * p->w[3][j3] * cx;
+                        G[3] += w01 * p->w[2][j2] * p->dw[3][j3] * cx;
+                    }
+        y[10 * k] = p->wv * V;
+        for (c = 0; c < 9; c++)
+            y[10 * k + 1 + c] = F->g * p->wv * (G[0] * p->dx[c] + G[1] * p->dx[9 + c] + G[2] * p->dx[18 + c] + G[3] * p->dx[27 + c]);
+    }
+    {
+        double *yr = y + 10 * F->ns;
+        long st[4];
+        st[0] = 1; st[1] = s->N[0]; st[2] = st[1] * s->N[1]; st[3] = st[2] * s->N[2];
+        for (a = 0; a < 4; a++) {
+            double sr = sqrt(F->reg[a]);
+            for (j = 0; j < F->nc; j++) {
+                long ia = (j / st[a]) % s->N[a];
+                yr[a * F->nc + j] = (ia == 0 || ia == s->N[a] - 1) ? 0.0 :
+                    sr * (x[j - st[a]] * F->dsc[j - st[a]] - 2 * x[j] * F->dsc[j] + x[j + st[a]] * F->dsc[j + st[a]]);
+            }
+        }
+    }
+}
+
+/* x = D A^T y (samples in LCE__TSM_CHUNKS fixed chunks, summed in a fixed order) */
+static void lce__tsm_adjoint(const lce__tsm_fit *F, const double *y, double *x)
+{
+    const lce_tab_smooth_t *s = F->s;
+    const int K = s->K;
+    long j;
+    int a, ch;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static, 1)
+#endif
+    for (ch = 0; ch < LCE__TSM_CHUNKS; ch++) {
+        double *xb = F->buf + (long)ch * F->nc;
+        long k, k0 = F->ns * ch / LCE__TSM_CHUNKS, k1 = F->ns * (ch + 1) / LCE__TSM_CHUNKS;
+        memset(xb, 0, sizeof(double) * (size_t)F->nc);
+        for (k = k0; k < k1; k++) {
+            const lce__tsm_sample *p = &F->sm[k];
+            double rv = p->wv * y[10 * k], q[4];
+            int j0, j1, j2, j3, m, c;
+            for (m = 0; m < 4; m++) {
+                q[m] = 0;
+                for (c = 0; c < 9; c++) q[m] += p->dx[9 * m + c] * y[10 * k + 1 + c];
+                q[m] *= F->g * p->wv;
+            }
+            for (j3 = 0; j3 < K; j3++)
+                for (j2 = 0; j2 < K; j2++)
+                    for (j1 = 0; j1 < K; j1++)
+                        for (j0 = 0; j0 < K; j0++) {
+                            long id = lce__tsm_base(s, p->i, j0, j1, j2, j3);
+                            double w01 = p->w[0][j0] * p->w[1][j1], w23 = p->w[2][j2] * p->w[3][j3];
+                            xb[id] += rv * w01 * w23 + q[0] * p->dw[0][j0] * p->w[1][j1] * w23 +
+                                      q[1] * p->w[0][j0] * p->dw[1][j1] * w23 + q[2] * w01 * p->dw[2][j2] * p->w[3][j3] +
+                                      q[3] * w01 * p->w[2][j2] * p->dw[3][j3];
+                        }
+        }
+    }
+    for (j = 0; j < F->nc; j++) {
+        double v = 0;
+        for (ch = 0; ch < LCE__TSM_CHUNKS; ch++) v += F->buf[(long)ch * F->nc + j];
+        x[j] = v;
+    }
+    {
+        const double *yr = y + 10 * F->ns;
+        long st[4];
+        st[0] = 1; st[1] = s->N[0]; st[2] = st[1] * s->N[1]; st[3] = st[2] * s->N[2];
+        for (a = 0; a < 4; a++)
+            for (j = 0; j < F->nc; j++) {
+                long ia = (j / st[a]) % s->N[a];
+                double v;
+                if (ia == 0 || ia == s->N[a] - 1) continue;
+                v = sqrt(F->reg[a]) * yr[a * F->nc + j];
+                x[j - st[a]] += v; x[j] -= 2 * v; x[j + st[a]] += v;
+            }
+    }
+    for (j = 0; j < F->nc; j++) x[j] *= F->dsc[j];
+}
+
+static lce_result lce__tsm_add_sample(lce__tsm_fit *Fi, const double n0[3], const double F[9], double W,
+                                      const double P[9])
+{
+    const lce_tab_smooth_t *s = Fi->s;
+    lce__tsm_sample *p = &Fi->sm[Fi->ns];
+    double x[4], cof[9], pf = 0, J;
+    int a, c;
+    lce_tab_smooth_coords(s, n0, F, x, p->dx);
+    for (a = 0; a < 4; a++) p->i[a] = lce__tsm_stencil(s, a, x[a], p->w[a], p->dw[a]);
+    p->Wt = W;
+    p->wv = 1.0 / (fabs(W) > 1e-3 ? fabs(W) : 1e-3);
+    lce_m3_cof(cof, F);
+    J = lce_m3_det(F);
+    for (c = 0; c < 9; c++) pf += P[c] * F[c];
+    for (c = 0; c < 9; c++) p->Pt[c] = P[c] - pf / 3 * cof[c] / J;
+    Fi->ns++;
+    return LCE_OK;
+}
+
+/* random isochoric F: even k: L3 uniform in [1, l3max]; odd k: L3 - 1 log-uniform in
+   [1e-4 (l3max - 1), l3max - 1] (small strains); t uniform, random frames */
+static void lce__tsm_random_F(double F[9], lce_rng_t *r, double l3max, long k, int kind)
+{
+    double R1[9], R2[9], D[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, T[9], L3, L1, z = lce_rng_uniform(r);
+    L3 = (k & 1) ? 1 + (l3max - 1) * exp(log(1e-4) * z) : 1 + (l3max - 1) * z;
+    L1 = lce_inv_l1_from_t(lce_rng_uniform(r), L3);
+    if (kind == 1) {
+        double th = 0.5 * LCE__PI * lce_rng_uniform(r), ph = 0.5 * LCE__PI * lce_rng_uniform(r);
+        lce_inv_test_deformation(T, L1, L3, th, ph);
+        lce_m3_rot_random(R1, r);
+        lce_m3_mul(F, R1, T);
+        return;
+    }
+    D[0] = L1; D[4] = 1 / (L1 * L3); D[8] = L3;
+    lce_m3_rot_random(R1, r);
+    lce_m3_rot_random(R2, r);
+    lce_m3_mul(T, R1, D);
+    lce_m3_mul(F, T, R2);
+}
+
+/* exact W, P at F: one CG from the nearest node's microstructure; if that lands above the
+   cubic table value by more than 3e-4 W (another branch), the seedless multi-start search too */
+static lce_result lce__tsm_exact(const lce_table_t *t, const double F[9], double *W, double P[9])
+{
+    lce_tab_micro_t mi;
+    double Wc, W2, P2[9];
+    lce_result r = lce_tab_eval(t, NULL, F, &Wc, NULL, &mi);
+    if (r != LCE_OK) return r;
+    r = lce_tab_exact(t, NULL, F, mi.l, W, P, NULL, NULL);
+    if (r != LCE_OK || *W > Wc + 3e-4 * fabs(Wc)) {
+        lce_result r2 = lce_tab_exact(t, NULL, F, NULL, &W2, P2, NULL, NULL);
+        if (r2 == LCE_OK && (r != LCE_OK || W2 < *W)) { *W = W2; memcpy(P, P2, sizeof P2); r = LCE_OK; }
+    }
+    return r;
+}
+
+LCEDEF lce_result lce_tab_smooth_samples(double *out, long n, const lce_table_t *t, uint64_t seed,
+                                         double l3max, int kind, int threads)
+{
+    long e;
+    if (!out || !t || n < 0 || !(l3max > 1) || kind < 0 || kind > 1) return LCE_ERR_ARGS;
+#ifdef _OPENMP
+    if (threads > 0) omp_set_num_threads(threads);
+#pragma omp parallel for schedule(dynamic, 4)
+#else
+    (void)threads;
+#endif
+    for (e = 0; e < n; e++) {
+        lce_rng_t rr;
+        double *q = out + 19 * e;
+        lce_rng_split(&rr, seed, (uint64_t)e);
+        lce__tsm_random_F(q, &rr, l3max, e, kind);
+        if (lce__tsm_exact(t, q, q + 9, q + 10) != LCE_OK) q[9] = HUGE_VAL;
+    }
+    return LCE_OK;
+}
+
+LCEDEF lce_result lce_tab_smooth_fit(lce_tab_smooth_t **out, const lce_table_t *t,
+                                     const lce_tab_smooth_options_t *opt, lce_tab_smooth_stats_t *st)
+{
+    lce_tab_smooth_options_t o = opt ? *opt : lce_tab_smooth_options_default();
+    lce_tab_smooth_t *s = NULL;
+    lce_tab_info_t in;
+    lce__tsm_fit Fi;
+    lce_result r;
+    double *D = NULL, *x = NULL, *res = NULL, *sv = NULL, *pv = NULL, *qv = NULL, t0 = lce_wall_seconds();
+    double x0n[3] = {1, 0, 0}, gam, gam0;
+    long i, nrow, k;
+    int it = 0, K;
+    if (!out || !t) return LCE_ERR_ARGS;
+#ifdef _OPENMP
+    if (o.threads > 0) omp_set_num_threads(o.threads);
+#endif
+    lce_tab_get_info(t, &in);
+    if (!in.complete || o.extra < 0 || o.extra_angles < 0 || o.nsamples < 0 || !(o.delta > 0) || o.max_iter < 0) return LCE_ERR_ARGS;
+    r = lce__tsm_alloc(&s, o.n, o.degree);
+    if (r != LCE_OK) return r;
+    K = s->K;
+    s->order = in.order; s->mu = in.mu; s->ls = in.lambda_s; s->alpha = in.alpha; s->l3max = in.l3_max;
+    s->delta = o.delta;
+    s->xmap = o.xmap ? 1 : 0;
+    lce__tsm_box(s);
+    memset(&Fi, 0, sizeof Fi);
+    Fi.s = s;
+    Fi.nc = (long)s->N[0] * s->N[1] * s->N[2] * s->N[3];
+    Fi.g = o.grad_weight;
+    Fi.reg[0] = o.reg1 >= 0 ? o.reg1 : o.reg;
+    Fi.reg[1] = Fi.reg[2] = Fi.reg[3] = o.reg;
+    Fi.sm = (lce__tsm_sample *)LCE_MALLOC(sizeof(lce__tsm_sample) *
+                                          (size_t)(in.points + (o.samples ? o.nsamples : (long)o.extra + o.extra_angles)));
+    if (!Fi.sm) { lce_tab_smooth_free(s); return LCE_ERR_NOMEM; }
+    /* table nodes; the L3 = 1 slice (all the identity) once */
+    for (i = 0; i < in.points; i++) {
+        lce_tab_point_t pt;
+        double v[4], Lt[9];
+        lce_tab_point_coords(t, i, v, Lt);
+        if ((i / in.n[0]) % in.n[1] == 0 && i != 0) continue;
+        lce_tab_get_point(t, i, &pt);
+        lce__tsm_add_sample(&Fi, x0n, Lt, pt.W, pt.P);
+    }
+    /* extra exact samples near I */
+    if (!(o.extra_l3 > 1)) o.extra_l3 = in.l3_max;
+    if (o.samples) {
+        long e;
+        for (e = 0; e < o.nsamples; e++)
+            if (o.samples[19 * e + 9] < HUGE_VAL) lce__tsm_add_sample(&Fi, x0n, o.samples + 19 * e, o.samples[19 * e + 9], o.samples + 19 * e + 10);
+    } else if (o.extra + o.extra_angles > 0) {
+        long ne = (long)o.extra + o.extra_angles, e;
+        double *eF = (double *)LCE_MALLOC(sizeof(double) * 19 * (size_t)ne);
+        if (!eF) { LCE_FREE(Fi.sm); lce_tab_smooth_free(s); return LCE_ERR_NOMEM; }
+        lce_tab_smooth_samples(eF, o.extra, t, o.seed, o.extra_l3, 0, o.threads);
+        lce_tab_smooth_samples(eF + 19 * (long)o.extra, o.extra_angles, t, o.seed + 1, o.extra_l3, 1, o.threads);
+        for (e = 0; e < ne; e++)
+            if (eF[19 * e + 9] < HUGE_VAL) lce__tsm_add_sample(&Fi, x0n, eF + 19 * e, eF[19 * e + 9], eF + 19 * e + 10);
+        LCE_FREE(eF);
+    }
+    if (o.progress && o.progress(o.user, 1, Fi.ns, Fi.ns)) { LCE_FREE(Fi.sm); lce_tab_smooth_free(s); return LCE_ERR_INTERRUPTED; }
+    nrow = 10 * Fi.ns + 4 * Fi.nc;
+    D = (double *)LCE_MALLOC(sizeof(double) * (size_t)Fi.nc * (3 + LCE__TSM_CHUNKS));
+    res = (double *)LCE_MALLOC(sizeof(double) * (size_t)nrow * 2);
+    if (!D || !res) { LCE_FREE(D); LCE_FREE(res); LCE_FREE(Fi.sm); lce_tab_smooth_free(s); return LCE_ERR_NOMEM; }
+    x = s->c; sv = D + Fi.nc; pv = D + 2 * Fi.nc; qv = res + nrow; Fi.buf = D + 3 * Fi.nc;
+    /* column norms: |A e_j|, by rows of ones is not exact; use the diagonal of A^T A */
+    {
+        double *dg = D;
+        memset(dg, 0, sizeof(double) * (size_t)Fi.nc);
+        for (k = 0; k < Fi.ns; k++) {
+            const lce__tsm_sample *p = &Fi.sm[k];
+            int j0, j1, j2, j3, c;
+            for (j3 = 0; j3 < K; j3++)
+                for (j2 = 0; j2 < K; j2++)
+                    for (j1 = 0; j1 < K; j1++)
+                        for (j0 = 0; j0 < K; j0++) {
+                            long id = lce__tsm_base(s, p->i, j0, j1, j2, j3);
+                            double b = p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3];
+                            double db[4], e2 = 0;
+                            db[0] = p->dw[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3];
+                            db[1] = p->w[0][j0] * p->dw[1][j1] * p->w[2][j2] * p->w[3][j3];
+                            db[2] = p->w[0][j0] * p->w[1][j1] * p->dw[2][j2] * p->w[3][j3];
+                            db[3] = p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->dw[3][j3];
+                            for (c = 0; c < 9; c++) {
+                                double z = db[0] * p->dx[c] + db[1] * p->dx[9 + c] + db[2] * p->dx[18 + c] + db[3] * p->dx[27 + c];
+                                e2 += z * z;
+                            }
+                            dg[id] += p->wv * p->wv * (b * b + Fi.g * Fi.g * e2);
+                        }
+        }
+        for (k = 0; k < Fi.nc; k++) dg[k] = 1.0 / sqrt(dg[k] + 6 * (Fi.reg[0] + 3 * Fi.reg[1]) / 4);
+        Fi.dsc = dg;
+    }
+    /* start: the quasi-interpolant c_j = sum_i B_j(x_i) W_i / sum_i B_j(x_i) (coefficients no
+       sample touches: the mean of their filled axis neighbours, sweep by sweep), so that CGLS
+       only has to correct it (it is slow on the smooth error components) */
+    {
+        double *num = sv, *den = pv;
+        long st4[4], left = 1;
+        int a, pass;
+        memset(num, 0, sizeof(double) * (size_t)Fi.nc);
+        memset(den, 0, sizeof(double) * (size_t)Fi.nc);
+        for (k = 0; k < Fi.ns; k++) {
+            const lce__tsm_sample *p = &Fi.sm[k];
+            int j0, j1, j2, j3;
+            for (j3 = 0; j3 < K; j3++)
+                for (j2 = 0; j2 < K; j2++)
+                    for (j1 = 0; j1 < K; j1++)
+                        for (j0 = 0; j0 < K; j0++) {
+                            long id = lce__tsm_base(s, p->i, j0, j1, j2, j3);
+                            double b = p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3];
+                            if (b <= 0) continue;
+                            num[id] += b * p->Wt; den[id] += b;
+                        }
+        }
+        for (k = 0; k < Fi.nc; k++) x[k] = den[k] > 1e-3 ? num[k] / den[k] : HUGE_VAL;
+        st4[0] = 1; st4[1] = s->N[0]; st4[2] = st4[1] * s->N[1]; st4[3] = st4[2] * s->N[2];
+        for (pass = 0; pass < 1000 && left; pass++) {
+            left = 0;
+            memcpy(num, x, sizeof(double) * (size_t)Fi.nc);
+            for (k = 0; k < Fi.nc; k++) {
+                double sum = 0;
+                int cnt = 0;
+                if (num[k] < HUGE_VAL) continue;
+                for (a = 0; a < 4; a++) {
+                    long ia = (k / st4[a]) % s->N[a];
+                    if (ia > 0 && num[k - st4[a]] < HUGE_VAL) { sum += num[k - st4[a]]; cnt++; }
+                    if (ia < s->N[a] - 1 && num[k + st4[a]] < HUGE_VAL) { sum += num[k + st4[a]]; cnt++; }
+                }
+                if (cnt) x[k] = sum / cnt; else left++;
+            }
+        }
+        for (k = 0; k < Fi.nc; k++) x[k] = x[k] < HUGE_VAL ? x[k] / Fi.dsc[k] : 0.0; /* y = D^-1 c */
+    }
+    /* CGLS on min |A D y - b|, c = D y */
+    memset(res, 0, sizeof(double) * (size_t)nrow);
+    for (k = 0; k < Fi.ns; k++) {
+        int c;
+        res[10 * k] = Fi.sm[k].wv * Fi.sm[k].Wt;
+        for (c = 0; c < 9; c++) res[10 * k + 1 + c] = Fi.g * Fi.sm[k].wv * Fi.sm[k].Pt[c];
+    }
+    lce__tsm_apply(&Fi, x, qv);
+    for (k = 0; k < nrow; k++) res[k] -= qv[k];
+    lce__tsm_adjoint(&Fi, res, sv);
+    memcpy(pv, sv, sizeof(double) * (size_t)Fi.nc);
+    gam = 0;
+    for (k = 0; k < Fi.nc; k++) gam += sv[k] * sv[k];
+    gam0 = gam;
+    for (it = 0; it < o.max_iter && gam > 1e-28 * gam0; it++) {
+        double qq = 0, al, gn = 0;
+        lce__tsm_apply(&Fi, pv, qv);
+        for (k = 0; k < nrow; k++) qq += qv[k] * qv[k];
+        if (!(qq > 0)) break;
+        al = gam / qq;
+        for (k = 0; k < Fi.nc; k++) x[k] += al * pv[k];
+        for (k = 0; k < nrow; k++) res[k] -= al * qv[k];
+        lce__tsm_adjoint(&Fi, res, sv);
+        for (k = 0; k < Fi.nc; k++) gn += sv[k] * sv[k];
+        for (k = 0; k < Fi.nc; k++) pv[k] = sv[k] + gn / gam * pv[k];
+        gam = gn;
+        if (o.progress && o.progress(o.user, 2, it + 1, o.max_iter)) {
+            LCE_FREE(D); LCE_FREE(res); LCE_FREE(Fi.sm); lce_tab_smooth_free(s);
+            return LCE_ERR_INTERRUPTED;
+        }
+    }
+    for (k = 0; k < Fi.nc; k++) x[k] *= Fi.dsc[k];
+    if (st) {
+        double sw = 0, mw = 0, sp = 0;
+        memset(st, 0, sizeof *st);
+        for (k = 0; k < Fi.ns; k++) {
+            const lce__tsm_sample *p = &Fi.sm[k];
+            double xx[4], gg[4], f, e, dp = 0, np = 0, Pf[9];
+            int a, c;
+            for (a = 0; a < 4; a++) xx[a] = s->lo[a] + (p->i[a] + 0.0) * s->h[a]; /* unused */
+            (void)xx;
+            /* reconstruct f from the stencil */
+            {
+                double V = 0, G[4] = {0, 0, 0, 0};
+                int j0, j1, j2, j3;
+                for (j3 = 0; j3 < K; j3++)
+                    for (j2 = 0; j2 < K; j2++)
+                        for (j1 = 0; j1 < K; j1++)
+                            for (j0 = 0; j0 < K; j0++) {
+                                double cx = x[lce__tsm_base(s, p->i, j0, j1, j2, j3)];
+                                V += p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3] * cx;
+                                G[0] += p->dw[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3] * cx;
+                                G[1] += p->w[0][j0] * p->dw[1][j1] * p->w[2][j2] * p->w[3][j3] * cx;
+                                G[2] += p->w[0][j0] * p->w[1][j1] * p->dw[2][j2] * p->w[3][j3] * cx;
+                                G[3] += p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->dw[3][j3] * cx;
+                            }
+                f = V; memcpy(gg, G, sizeof G);
+            }
+            e = fabs(f - p->Wt) * p->wv;
+            sw += e * e; if (e > mw) mw = e;
+            for (c = 0; c < 9; c++) {
+                Pf[c] = gg[0] * p->dx[c] + gg[1] * p->dx[9 + c] + gg[2] * p->dx[18 + c] + gg[3] * p->dx[27 + c];
+                dp += (Pf[c] - p->Pt[c]) * (Pf[c] - p->Pt[c]);
+                np += p->Pt[c] * p->Pt[c];
+            }
+            sp += dp / (np + 1e-3);
+        }
+        st->samples = Fi.ns; st->coefficients = Fi.nc; st->iterations = it;
+        st->rms_W = sqrt(sw / Fi.ns); st->max_W = mw; st->rms_P = sqrt(sp / Fi.ns);
+        st->seconds = lce_wall_seconds() - t0;
+    }
+    LCE_FREE(D); LCE_FREE(res); LCE_FREE(Fi.sm);
+    *out = s;
+    return LCE_OK;
+}
+
+/* ---- file I/O ---- */
+static const unsigned char lce__tsm_magic[8] = {0x89, 'L', 'C', 'E', 'S', '\r', '\n', 0x1a};
+#define LCE__TSM_VERSION 1u
+
+LCEDEF lce_result lce_tab_smooth_save(const lce_tab_smooth_t *s, const char *path)
+{
+    FILE *fp;
+    uint32_t hi[6];
+    double hd[7];
+    uint64_t h = LCE_FNV1A_INIT;
+    long nc;
+    int a, ok;
+    char tmp[1100];
+    if (!s || !path || strlen(path) > 1000) return LCE_ERR_ARGS;
+    nc = (long)s->N[0] * s->N[1] * s->N[2] * s->N[3];
+    hi[0] = LCE__TSM_VERSION; hi[1] = (uint32_t)s->order;
+    for (a = 0; a < 4; a++) hi[2 + a] = (uint32_t)s->n[a];
+    hd[0] = s->mu; hd[1] = s->ls; hd[2] = s->alpha; hd[3] = s->l3max; hd[4] = s->delta; hd[5] = s->deg; hd[6] = s->xmap;
+    h = lce_fnv1a(h, hi, sizeof hi); h = lce_fnv1a(h, hd, sizeof hd);
+    h = lce_fnv1a(h, s->c, sizeof(double) * (size_t)nc);
+    sprintf(tmp, "%s.tmp", path);
+    fp = fopen(tmp, "wb");
+    if (!fp) return LCE_ERR_IO;
+    ok = fwrite(lce__tsm_magic, 1, 8, fp) == 8 && fwrite(hi, sizeof hi, 1, fp) == 1 && fwrite(hd, sizeof hd, 1, fp) == 1 &&
+         fwrite(s->c, sizeof(double), (size_t)nc, fp) == (size_t)nc && fwrite(&h, 8, 1, fp) == 1;
+    if (fclose(fp) != 0) ok = 0;
+    if (!ok || rename(tmp, path) != 0) { remove(tmp); return LCE_ERR_IO; }
+    return LCE_OK;
+}
+
+LCEDEF lce_result lce_tab_smooth_load(lce_tab_smooth_t **out, const char *path, const lce_table_t *t,
+                                      char *err, size_t errlen)
+{
+    FILE *fp;
+    unsigned char mg[8];
+    uint32_t hi[6];
+    double hd[7];
+    uint64_t h = LCE_FNV1A_INIT, hf;
+    lce_tab_smooth_t *s = NULL;
+    int n[4], a;
+    long nc;
+    lce_result r;
+    const char *why = NULL;
+    if (err && errlen) err[0] = 0;
+    if (!out || !path) return LCE_ERR_ARGS;
+    *out = NULL;
+    fp = fopen(path, "rb");
+    if (!fp) { if (err) snprintf(err, errlen, "%s: cannot open", path); return LCE_ERR_IO; }
+    if (fread(mg, 1, 8, fp) != 8 || memcmp(mg, lce__tsm_magic, 8) || fread(hi, sizeof hi, 1, fp) != 1 ||
+        fread(hd, sizeof hd, 1, fp) != 1) why = "not a smooth-table file (bad magic or truncated header)";
+    else if (hi[0] != LCE__TSM_VERSION) why = "unsupported version";
+    if (why) { fclose(fp); if (err) snprintf(err, errlen, "%s: %s", path, why); return LCE_ERR_FORMAT; }
+    for (a = 0; a < 4; a++) n[a] = (int)hi[2 + a];
+    r = lce__tsm_alloc(&s, n, hd[5] == 2.0 ? 2 : 3);
+    if (r != LCE_OK) { fclose(fp); if (err) snprintf(err, errlen, "%s: bad grid or no memory", path); return r == LCE_ERR_ARGS ? LCE_ERR_FORMAT : r; }
+    nc = (long)s->N[0] * s->N[1] * s->N[2] * s->N[3];
+    if (fread(s->c, sizeof(double), (size_t)nc, fp) != (size_t)nc || fread(&hf, 8, 1, fp) != 1) why = "truncated";
+    fclose(fp);
+    if (!why) {
+        h = lce_fnv1a(h, hi, sizeof hi); h = lce_fnv1a(h, hd, sizeof hd);
+        h = lce_fnv1a(h, s->c, sizeof(double) * (size_t)nc);
+        if (h != hf) why = "checksum mismatch";
+    }
+    if (!why) {
+        s->order = (int)hi[1]; s->mu = hd[0]; s->ls = hd[1]; s->alpha = hd[2]; s->l3max = hd[3]; s->delta = hd[4]; s->xmap = hd[6] != 0;
+        if (!(s->delta > 0) || !(s->l3max > 1)) why = "bad parameters";
+    }
+    if (!why && t) {
+        lce_tab_info_t in;
+        lce_tab_get_info(t, &in);
+        if (in.order != s->order || in.mu != s->mu || in.lambda_s != s->ls || in.alpha != s->alpha || in.l3_max != s->l3max)
+            why = "parameters differ from the table's";
+    }
+    if (why) { lce_tab_smooth_free(s); if (err) snprintf(err, errlen, "%s: %s", path, why); return LCE_ERR_FORMAT; }
+    lce__tsm_box(s);
+    *out = s;
+    return LCE_OK;
+}
+
+/* ---- the law interface ---- */
+static lce_result lce__tsm_law_fn(const void *ctx, const double F[9], double *W, double P[9], double n[3])
+{
+    const lce__tsm_view *vw = (const lce__tsm_view *)ctx;
+    double w;
+    lce_result r = lce_tab_smooth_eval(vw->s, vw->n0, F, &w, P);
+    int k;
+    if (r != LCE_OK) return r;
+    if (W) *W = w * vw->mu_scale;
+    if (P) for (k = 0; k < 9; k++) P[k] *= vw->mu_scale;
+    if (n) {
+        if (vw->t) {
+            lce_tab_micro_t mi;
+            int j, jb = 0;
+            if (lce_tab_eval(vw->t, vw->n0, F, NULL, NULL, &mi) == LCE_OK) {
+                for (j = 1; j < 4; j++) if (mi.vf[j] > mi.vf[jb]) jb = j;
+                lce_ni_eval(1.0, vw->s->ls, vw->s->alpha, vw->n0, mi.Lv + 9 * jb, NULL, n);
+                return LCE_OK;
+            }
+        }
+        lce_ideal_eval(1.0, vw->s->ls, F, NULL, n);
+    }
+    return LCE_OK;
+}
+
+LCEDEF lce_result lce_tab_smooth_material(lce_material_t *m, const lce_tab_smooth_t *s_in, const lce_table_t *t)
+{
+    lce_tab_smooth_t *s = (lce_tab_smooth_t *)s_in; /* views live in the (heap) object */
+    lce__tsm_view *vw = NULL;
+    double n0[3];
+    int i;
+    if (!m || !s) return LCE_ERR_ARGS;
+    memcpy(n0, m->n0, sizeof n0);
+    if (!(lce_v3_normalize(n0) > 0)) { n0[0] = 1; n0[1] = n0[2] = 0; }
+    for (i = 0; i < s->nviews; i++) {
+        lce__tsm_view *c = &s->views[i];
+        if (c->t == t && c->n0[0] == n0[0] && c->n0[1] == n0[1] && c->n0[2] == n0[2] && c->mu_scale == m->mu / s->mu) {
+            vw = c;
+            break;
+        }
+    }
+    if (!vw) {
+        if (s->nviews >= LCE__TSM_MAXVIEW) return LCE_ERR_NOMEM;
+        vw = &s->views[s->nviews++];
+        vw->s = s; vw->t = t;
+        memcpy(vw->n0, n0, sizeof n0);
+        vw->mu_scale = m->mu / s->mu;
+    }
+    m->law = s->order == 1 ? LCE_LAW_R1 : LCE_LAW_R2;
+    m->lambda_s = s->ls;
+    m->alpha = s->alpha;
+    m->relaxed = lce__tsm_law_fn;
+    m->relaxed_ctx = vw;
     return LCE_OK;
 }
 

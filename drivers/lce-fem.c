@@ -253,12 +253,21 @@ static int write_outputs(run *R)
         } else bad |= write_fail(R);
         if (!img) { cli_err("out of memory for the height map"); bad = 1; }
         else {
-            int scale = 600 / (nx > ny ? nx : ny);
-            if (scale < 1) scale = 1;
-            for (j = 0; j < ny; j++) /* row 0 of the picture is the top: +y up */
-                for (i = 0; i < nx; i++) img[i + (long)nx * (ny - 1 - j)] = hbuf[i + (long)nx * j] / R->fem.L[2];
+            /* height / t with axes in units of t, the in-plane director as an arrow */
+            lce_image_map_t mp;
+            char title[200];
+            const double t = R->fem.L[2];
+            memset(&mp, 0, sizeof mp);
+            for (j = 0; j < ny; j++)
+                for (i = 0; i < nx; i++) img[i + (long)nx * j] = hbuf[i + (long)nx * j] / t;
+            snprintf(title, sizeof title, "top-surface height, law %s, %s = %.4g", lce_law_name(R->mat.law),
+                     param_name(R), R->nrec > 0 ? R->rec[R->nrec - 1].param : (R->sc.ramp == RAMP_F ? R->sc.f : R->sc.lambda_s));
+            mp.v = img; mp.nx = nx; mp.ny = ny;
+            mp.x0 = 0; mp.x1 = R->fem.L[0] / t; mp.y0 = 0; mp.y1 = R->fem.L[1] / t;
+            mp.title = title; mp.xlabel = "x / t"; mp.ylabel = "y / t"; mp.vlabel = "height / t";
+            mp.arrow[0] = R->sc.n0[0]; mp.arrow[1] = R->sc.n0[1]; mp.arrow_label = "director n0";
             errno = 0;
-            if (lce_png_write_field(outp(R, "_height.png"), nx, ny, img, 0, 0, scale) != LCE_OK) bad |= write_fail(R);
+            if (lce_png_write_map(outp(R, "_height.png"), &mp) != LCE_OK) bad |= write_fail(R);
             free(img);
         }
     }

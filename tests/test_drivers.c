@@ -250,7 +250,7 @@ int main(void)
     expect(1, "--info", "$B/lce-relax --info nonexistent.lcet");
     expect(1, "stdin:1", "echo 1 0 0 | $B/lce-eval --law r2 --table tiny.lcet");
     if (drv_have_timeout) /* SIGINT during a build: 130, the checkpoint kept */
-        expect(130, "interrupted", "timeout --preserve-status -s INT 1 $B/lce-relax -q --grid 9,9,9,9 -o big.lcet");
+        expect(130, "interrupted", "timeout --preserve-status -s INT 3 $B/lce-relax -q --grid 11,11,11,11 -o big.lcet");
 
     /* ---- tables with non-finite values or out-of-range parameters are refused at load (lce.h) ---- */
     {
