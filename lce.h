@@ -620,7 +620,8 @@ LCEDEF void lce_tab_smooth_coords(const lce_tab_smooth_t *s, const double n0[3],
    ====================================================================================== */
 
 typedef enum lce_fem_split { LCE_FEM_SPLIT_MIRRORED = 0, LCE_FEM_SPLIT_KUHN = 1 } lce_fem_split;
-typedef enum lce_fem_method { LCE_FEM_FIRE = 0, LCE_FEM_DAMPED = 1 } lce_fem_method;
+/* LCE_FEM_STATIC: minimise the energy with the forces as its gradient (lce_fem_minimize) */
+typedef enum lce_fem_method { LCE_FEM_FIRE = 0, LCE_FEM_DAMPED = 1, LCE_FEM_STATIC = 2 } lce_fem_method;
 /* where the bulk term B/2 (J-1)^2 of the wrapper is evaluated: on nodal-averaged volume changes
    (default, as in the paper's code; no volumetric locking) or per element (locks: constant-strain
    tets with B = 100 mu are far too stiff for surface modes) */
@@ -658,6 +659,7 @@ typedef struct lce_fem {
     long fire_npos;          /* FIRE steps since the power was last negative */
     double last_dt;          /* the last step taken (to undo it on failure) */
     lce_fem_failure_t fail;  /* set when a force evaluation fails */
+    struct lce_fem_static *static_state; /* LCE_FEM_STATIC's iteration state (created on first use) */
     /* private */
     int *rows;               /* (j, k) pairs of cuboid rows, in colour order */
     int nrows, colour_start[7], ncolours;
@@ -701,6 +703,7 @@ typedef struct lce_fem_stats {
     double keres;      /* kinetic / (mu V) */
     double dt;         /* the step used last */
     int converged;     /* 1 if fres < ftol and keres < ketol */
+    long evals;        /* force evaluations of the call (line-search trials included) */
 } lce_fem_stats_t;
 
 typedef struct lce_fem_solve_options {
@@ -729,6 +732,88 @@ LCEDEF void lce_fem_solver_reset(lce_fem_t *fem);
    the last good state, fem->fail set). Deterministic, so save/load resume equals an unbroken run. */
 LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
                                 const lce_fem_solve_options_t *opts, lce_fem_stats_t *stats);
+
+typedef enum lce_fem_static_method {
+    LCE_FEM_STATIC_LBFGS = 0,   /* L-BFGS, diagonal-preconditioned, line search (default) */
+    LCE_FEM_STATIC_CG = 1,      /* nonlinear CG (Polak-Ribiere+), same preconditioner and line search */
+    LCE_FEM_STATIC_FIRE2 = 2,   /* FIRE 2.0 (Guenole et al. 2020) on the lumped masses */
+    LCE_FEM_STATIC_NEWTON = 3   /* truncated Newton: PCG on H d = -g, H v by force differences */
+} lce_fem_static_method;
+
+typedef struct lce_fem_static_options {
+    int method;           /* lce_fem_static_method; default LCE_FEM_STATIC_LBFGS */
+    int memory;           /* L-BFGS pairs kept, >= 1; default 20 */
+    int precond;          /* 2: Fourier-z-band solve of the linearised slab (default), 1: lumped nodal
+                             stiffness diagonal, 0: identity; experimental: 3 Fourier with a local 3x3
+                             block correction K_cur^-1/2 K_ref^1/2, 4 block Jacobi K_cur^-1 (measured on
+                             the crease stage: 4705 and 2113 evaluations against 2778 for 2) */
+    double max_step;      /* largest nodal displacement of one step, multiple of min(h); default 0.5 */
+    int energy;           /* line search: 1 trust the energy (Wolfe), 0 forces only (secant on f.d),
+                             -1 auto (default): energy first, forces only once the energy is seen to
+                             contradict the forces (a law whose stress is not dE/dF) */
+    double energy_slack;  /* relative slack of the energy test near round-off (approximate Wolfe,
+                             Hager-Zhang); default 1e-11 */
+    int max_trials;       /* force evaluations per line search before a restart; default 20 */
+    double fire_dtmax;    /* FIRE2: largest step, multiple of the stable dt at c = 1; default 0.8 (1.0 is
+                             the measured stability edge) */
+} lce_fem_static_options_t;
+
+/* The state of one stage; everything the next iteration reads, so packing it into a checkpoint
+   and unpacking it gives a resumed run equal (bitwise) to an uninterrupted one. */
+typedef struct lce_fem_static {
+    long n3;              /* 3 nnodes of the fem it was made for */
+    int memory, method;
+    long npairs, head;    /* L-BFGS pairs stored, ring position of the next */
+    long iter;            /* iterations (line searches) since the reset */
+    int have_g;           /* 1: g, E hold the gradient and energy at fem->u */
+    int force_mode;       /* 1: line searches on forces only (energy contradicted the forces) */
+    double E, gamma;      /* energy at fem->u; L-BFGS scaling s.y / y.Dinv y */
+    double last_a;        /* the last accepted step length */
+    double fire_dt, fire_alpha; long fire_npos;
+    long evals;           /* force evaluations since the reset (line-search trials included) */
+    long rejected;        /* trials rejected for an inverted / non-finite element */
+    long restarts;        /* memory restarts (no descent, failed line search) */
+    double eta_evals;     /* estimated evaluations to ftol (-1 unknown), for progress lines */
+    int nsamp; long samp_stride;
+    double samp_e[64], samp_l[64];  /* (evals, log10 best fres) samples for eta */
+    double best_fres;
+    double *g, *d, *S, *Y, *rho;    /* gradient -f, direction (or FIRE velocity), memory */
+    double *dinv, *xt, *gt, *work;  /* preconditioner (not saved: rebuilt), work */
+    /* Fourier preconditioner (rebuilt at each call, not saved) */
+    int fourier;                    /* 1 when in use */
+    double C[81];                   /* tangent dP/dF of the preconditioner's law, PSD-projected */
+    double *twx, *twy;              /* roots of unity: twx[2 e] = cos(2 pi e / nx), [2 e + 1] = sin */
+    double *line;                   /* FFT line buffers, linesz doubles per thread */
+    long linesz; int nthr;          /* per-thread buffer size, threads it was made for */
+    double *blue[2];                /* Bluestein tables for x, y when that length has a prime
+                                       factor > 64 (else NULL) */
+    double *hre, *him, *band, *rhs; /* spectra, band factor and right-hand side of one mode */
+    double *T;                      /* 9 per node: local correction K_cur^-1/2 K_ref^1/2 (or NULL) */
+    double *factors;                /* band factors of all modes (or NULL: factored per application) */
+    int blocks;                     /* 1: T in use (Fourier) or K_cur^-1 (block Jacobi, no Fourier) */
+} lce_fem_static_t;
+
+LCEDEF lce_fem_static_options_t lce_fem_static_options_default(void);
+/* allocate the state for fem (any material); LCE_ERR_ARGS, LCE_ERR_NOMEM. Reset included. */
+LCEDEF lce_result lce_fem_static_create(lce_fem_static_t *st, const lce_fem_t *fem, const lce_fem_static_options_t *sopts);
+LCEDEF void lce_fem_static_free(lce_fem_static_t *st);
+/* forget memory, gradient and counters: the next lce_fem_minimize starts afresh (new stage) */
+LCEDEF void lce_fem_static_reset(lce_fem_static_t *st);
+/* lce_fem_minimize: move fem->u to a static equilibrium max|f|/(mu hbar^2) < opts->ftol using
+   force evaluations only (opts->max_steps bounds the evaluations of this call; fem->steps counts
+   them). Returns as lce_fem_relax (LCE_OK, LCE_ERR_NOCONV, LCE_ERR_INTERRUPTED); inverted trials are
+   rejected steps, never a failure. st may be NULL (a temporary state). *evals (may be NULL) gets
+   the evaluations of this call. opts->monitor is called every monitor_every iterations (st->eta_evals
+   then holds the evaluations still expected). Deterministic and thread-count independent. */
+LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, const lce_fem_solve_options_t *opts,
+                                   const lce_fem_static_options_t *sopts, lce_fem_static_t *st,
+                                   lce_fem_stats_t *stats, long *evals);
+/* number of doubles of the packed state (with memory = 1, else only the scalars: a resumed run
+   then restarts its memory, equal to an uninterrupted run only at a restart) */
+LCEDEF long lce_fem_static_pack_size(const lce_fem_static_t *st, int memory);
+LCEDEF void lce_fem_static_pack(const lce_fem_static_t *st, int memory, double *buf);
+/* LCE_ERR_FORMAT if buf does not fit st (other mesh, memory or method) */
+LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *buf, long n);
 
 /* ---- surface analysis ---------------------------------------------------------------- */
 /* current height z of the top nodes, hgt[j nx + i] (reference z = 0) */
@@ -5720,6 +5805,7 @@ LCEDEF void lce_fem_free(lce_fem_t *fem)
     LCE_FREE(fem->u); LCE_FREE(fem->v); LCE_FREE(fem->f); LCE_FREE(fem->mass); LCE_FREE(fem->Jn);
     LCE_FREE(fem->rows); LCE_FREE(fem->row_E); LCE_FREE(fem->row_bad);
     LCE_FREE(fem->row_badJ); LCE_FREE(fem->row_badr);
+    if (fem->static_state) { lce_fem_static_free(fem->static_state); LCE_FREE(fem->static_state); }
     memset(fem, 0, sizeof *fem);
 }
 
@@ -6725,6 +6811,7 @@ LCEDEF void lce_fem_solver_reset(lce_fem_t *fem)
     fem->fire_alpha = 0.1;
     fem->fire_npos = 0;
     fem->last_dt = 0;
+    if (fem->static_state) lce_fem_static_reset(fem->static_state);
 }
 
 /* lce_fem_relax: step (damped dynamics or FIRE) from the current u, v and solver state until
@@ -6741,6 +6828,20 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
     long n3 = 3 * fem->nnodes, a, step0 = fem->steps;
     const long nfix = (long)fem->nx * fem->ny;
     lce_result r;
+    if (o.method == LCE_FEM_STATIC) {
+        long ev = 0;
+        if (!fem->static_state) {
+            lce_result rs;
+            fem->static_state = (struct lce_fem_static *)LCE_MALLOC(sizeof(lce_fem_static_t));
+            if (!fem->static_state) return LCE_ERR_NOMEM;
+            if ((rs = lce_fem_static_create(fem->static_state, fem, NULL)) != LCE_OK) {
+                LCE_FREE(fem->static_state); fem->static_state = NULL; return rs;
+            }
+        }
+        r = lce_fem_minimize(fem, m, &o, NULL, fem->static_state, st, &ev);
+        if (st) st->evals = ev;
+        return r;
+    }
     if (!(o.rho > 0) || !(o.dt_factor > 0) || o.max_steps < 0) return LCE_ERR_ARGS;
     if (o.monitor_every <= 0) o.monitor_every = 100;
     dt0 = lce_fem_dt_stable(fem, m, o.rho, o.dt_factor);
@@ -6815,8 +6916,1192 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
         fem->steps++;
     }
     s.steps = fem->steps;
+    s.evals = fem->steps - step0 + 1;
     if (st) *st = s;
     return r;
+}
+
+/* ---- 8.3b static equilibrium: preconditioned L-BFGS on the energy (and the candidates measured) ---
+   WHAT. The equilibria the paper finds by damped dynamics are minima of E(u) = sum V0 W(F) (plus
+     the nodal bulk term): lce_fem_minimize minimises E with its gradient g = -f from
+     lce_fem_forces, nothing else (no assembled matrix; H v by force differences in Newton).
+   WHY NOT DAMPED DYNAMICS. Its cost is set by the condition number of the stiffness,
+     kappa ~ (B / mu) (L / h)^2 ~ 1e5 for the crease slab: ~sqrt(kappa) log(1/ftol) steps at the
+     explicit step bound. L-BFGS or CG without a preconditioner have the same sqrt(kappa) law
+     (measured 1046 evaluations against 5105 on the flat slab, 30x1x31: 5x, not 10x). A
+     preconditioner has to remove the (L / h)^2 and the B / mu: the Fourier one below does.
+   FOURIER PRECONDITIONER (precond = 2, default). P = the stiffness of the slab linearised about
+     the homogeneous state x = Fbar X, for a translation-invariant discretisation: Fourier modes
+     exp(i (kx X + ky Y)) in the periodic directions (with the symbols (exp(i k h) - 1)/h of the
+     mesh's difference quotients), linear elements in z (the in-plane derivatives at both end
+     nodes, weight 1/2 each), and the tangent C = dP/dF of the law at Fbar (central differences
+     of lce_law_pk1, step 1e-6, projected on its positive part with a floor 1e-2 mu_eff: the
+     prestress of lambda_s makes the tangent indefinite in rotations). The relaxed laws (R1, R2,
+     USER) use the NH tangent with the same mu and bulk (their own tangent at F = I is soft).
+     Each mode's 3 (nz-1) x 3 (nz-1) Hermitian block-tridiagonal matrix is factored once per call
+     by a band Cholesky (real embedding, bandwidth 11; modes (p, q) and (-p, -q) are conjugate
+     and solved once). One application: two mixed-radix FFTs of 3 nz fields of nx x ny plus
+     nx ny nz / 2 band solves, O(nx ny nz (log(nx ny) + 36)); it costs 2-4 force evaluations of
+     wall time on the meshes here, applied once per L-BFGS iteration (plus one every 10th
+     iteration for the scaling gamma). On the flat slab it is nearly the exact inverse Hessian:
+     150 evaluations instead of 5105 (30x1x31), 264 instead of 5114 (30x15x31).
+     precond = 1: the lumped nodal stiffness diagonal D_a = sum V0 (B + 4 mu_eff/3) |grad N_a|^2
+     (measured no better than the identity, precond = 0, on these uniform meshes).
+   WHERE IT DOES NOT HELP. A creased state: near the fold the elements are rotated and strained
+     far from Fbar (element J 0.34 .. 1.63 under the nodal-J bulk term at lambda_s = 2.45), the
+     homogeneous P misses their stiffness, and the residual at the crease tip decays by one decade
+     per ~300 evaluations; the crease stage 2.40 -> 2.45 takes ~2400-2800 evaluations (damped
+     dynamics: 3596), 1075 with memory 200, ~2900 with truncated Newton. A local exact solve
+     around the crease (additive Schwarz with the Fourier global part) is the next step.
+   L-BFGS (Nocedal 1980; default). Two-loop recursion with `memory` pairs s = x+ - x,
+     y = g+ - g, initial matrix H0 = gamma P^-1, gamma = s.y / (y.P^-1 y) of the newest pair
+     (refreshed every 10th iteration with the Fourier P, every iteration otherwise). Clamped
+     nodes: P^-1 = 0 there, so they never move. A pair with s.y <= 1e-12 |s||y| is skipped.
+   TRUNCATED NEWTON (for comparison). PCG (same P) on H d = -g to the relative residual
+     eta = min(0.1, sqrt(fres)), H p = (g(u + e p) - g(u)) / e with the largest nodal
+     |e p| = 3e-8 min(h) (one force evaluation per product, counted), stopped at negative
+     curvature; then the line search with a0 = 1.
+   NONLINEAR CG (Polak-Ribiere+, preconditioned by P, restart when beta < 0 or no descent) and
+     FIRE 2.0 (Guenole et al. 2020: semi-implicit Euler on the lumped masses, mixing
+     v <- (1-alpha) v + alpha |v| f/|f| after the velocity update, dt growth 1.1 after 20 steps
+     of positive power, on P = f.v <= 0: x -= dt v / 2, v = 0, dt /= 2, alpha = 0.25; its dt is
+     bounded by the explicit limit, so it keeps the sqrt(kappa) law) are offered for comparison.
+   LINE SEARCH. phi(a) = E(x + a d), phi'(a) = g(x + a d).d, both from one lce_fem_forces call.
+     Trial a0 = 1 (the quasi-Newton step), capped so that no node moves more than
+     max_step min(h). Accepted when either
+       Wolfe:              phi(a) <= phi(0) + 1e-4 a phi'(0)  and  phi'(a) >= 0.9 phi'(0)
+       approximate Wolfe:  phi(a) <= phi(0) + slack |phi(0)|  and  0.9 phi'(0) <= phi'(a) <= -0.8 phi'(0)
+     (Hager and Zhang 2005: near convergence the energy change falls below the round-off of the
+     sum, the derivative test does not). Otherwise the bracket [lo, hi] is shrunk: a trial with an
+     inverted or non-finite element (LCE_ERR_INVERTED / LCE_ERR_NAN) is a rejected step,
+     hi = a, a = (lo + hi)/2; else a secant step on phi' (safeguarded to the inner 80% of the
+     bracket), or an extrapolation (at most 4x, never beyond the cap, where a still-descending
+     step is accepted). After max_trials trials the best lower end of the bracket is taken, or
+     the memory is dropped and the iteration restarts from the preconditioned steepest descent.
+   FORCES-ONLY MODE. A law whose stress is not exactly dE/dF (today's table route of the relaxed
+     law) can make the energy rise where the forces still say "downhill". energy = -1 (auto)
+     watches for that contradiction (phi(a) > phi(0) + slack while phi'(a) < 0 after a
+     backtrack, twice in one line search) and then accepts on the derivative alone
+     (0.9 phi'(0) <= phi'(a) <= -0.8 phi'(0)): a secant search for a zero of f.d, which drives
+     the forces to zero whatever the energy does. energy = 0 forces it from the start.
+   CONVERGENCE. As lce_fem_relax: max_a |f_a| / (mu hbar^2) < ftol (no kinetic energy: static).
+     A flat state past its instability is a saddle: without a perturbation at the stage start the
+     solver converges onto it (it removes noise far better than damped dynamics does), so a
+     ramp needs noise at each stage (lce-fem's noise_each_stage = 1) to crease.
+   DETERMINISM. Vector operations are serial, in node order; lce_fem_forces is bitwise
+     thread-independent, so the iterates are too (tested for 1 and 2 threads).
+   RESUME. All of the iteration's state is in lce_fem_static_t (and fem->u, fem->steps);
+     lce_fem_static_pack with memory = 1 gives a bitwise resume (tested). Packed without memory
+     the resumed run starts its memory afresh (then it equals an uninterrupted run only if that
+     checkpoint fell on a restart). The preconditioner is rebuilt at each call (from Fbar and
+     the law: the same on resume).
+   ETA. eta_evals = (log10 fres - log10 ftol) / rate, rate = the decrease of log10 of the best
+     fres per evaluation over the second half of the evaluations so far (linear convergence).
+     Measured (make validate): at 25% / 50% of a run it predicts 205 / 178 evaluations left
+     where 231 / 150 were (flat 30x15x31) and 2859 / 1581 for 2074 / 1374 (creased stage). */
+
+LCEDEF lce_fem_static_options_t lce_fem_static_options_default(void)
+{
+    lce_fem_static_options_t o;
+    memset(&o, 0, sizeof o);
+    o.method = LCE_FEM_STATIC_LBFGS;
+    o.memory = 20;
+    o.precond = 2;
+    o.max_step = 0.5;
+    o.energy = -1;
+    o.energy_slack = 1e-11;
+    o.max_trials = 20;
+    o.fire_dtmax = 0.8;
+    return o;
+}
+
+LCEDEF void lce_fem_static_reset(lce_fem_static_t *st)
+{
+    if (!st) return;
+    st->npairs = st->head = st->iter = 0;
+    st->have_g = 0; st->force_mode = 0;
+    st->E = 0; st->gamma = 1; st->last_a = 0;
+    st->fire_dt = 0.5; st->fire_alpha = 0.25; st->fire_npos = 0;
+    st->evals = st->rejected = st->restarts = 0;
+    st->eta_evals = -1;
+    st->nsamp = 0; st->samp_stride = 1;
+    st->best_fres = -1;
+    if (st->d) memset(st->d, 0, st->n3 * sizeof(double));
+}
+
+LCEDEF void lce_fem_static_free(lce_fem_static_t *st)
+{
+    if (!st) return;
+    LCE_FREE(st->g); LCE_FREE(st->d); LCE_FREE(st->S); LCE_FREE(st->Y); LCE_FREE(st->rho);
+    LCE_FREE(st->dinv); LCE_FREE(st->xt); LCE_FREE(st->gt); LCE_FREE(st->work);
+    LCE_FREE(st->twx); LCE_FREE(st->twy); LCE_FREE(st->hre); LCE_FREE(st->him); LCE_FREE(st->line); LCE_FREE(st->blue[0]); LCE_FREE(st->blue[1]);
+    LCE_FREE(st->band); LCE_FREE(st->rhs); LCE_FREE(st->T); LCE_FREE(st->factors);
+    memset(st, 0, sizeof *st);
+}
+
+LCEDEF lce_result lce_fem_static_create(lce_fem_static_t *st, const lce_fem_t *fem, const lce_fem_static_options_t *so)
+{
+    lce_fem_static_options_t o = so ? *so : lce_fem_static_options_default();
+    size_t n;
+    if (!st || !fem || !fem->u) return LCE_ERR_ARGS;
+    memset(st, 0, sizeof *st);
+    if (o.memory < 1 || o.method < 0 || o.method > LCE_FEM_STATIC_NEWTON) return LCE_ERR_ARGS;
+    st->n3 = 3 * fem->nnodes;
+    st->memory = o.method == LCE_FEM_STATIC_LBFGS ? o.memory : o.method == LCE_FEM_STATIC_NEWTON ? 3 : 2;
+    st->method = o.method;
+    n = (size_t)st->n3 * sizeof(double);
+    st->g = (double *)LCE_MALLOC(n); st->d = (double *)LCE_MALLOC(n);
+    st->S = (double *)LCE_MALLOC(n * st->memory); st->Y = (double *)LCE_MALLOC(n * st->memory);
+    st->rho = (double *)LCE_MALLOC(st->memory * sizeof(double));
+    st->dinv = (double *)LCE_MALLOC(n); st->xt = (double *)LCE_MALLOC(n);
+    st->gt = (double *)LCE_MALLOC(n);
+    st->work = (double *)LCE_MALLOC((size_t)(st->n3 > st->memory ? st->n3 : st->memory) * sizeof(double));
+    if (!st->g || !st->d || !st->S || !st->Y || !st->rho || !st->dinv || !st->xt || !st->gt || !st->work) {
+        lce_fem_static_free(st);
+        return LCE_ERR_NOMEM;
+    }
+    memset(st->S, 0, n * st->memory); memset(st->Y, 0, n * st->memory);
+    memset(st->rho, 0, st->memory * sizeof(double));
+    lce_fem_static_reset(st);
+    return LCE_OK;
+}
+
+/* D^-1 of the lumped nodal stiffness (see the essay); 0 on clamped nodes */
+static void lce__fst_precond(const lce_fem_t *fem, const lce_material_t *m, int precond, double *dinv)
+{
+    long t, a, nn = fem->nnodes;
+    double k = m->bulk + 4.0 * lce__fem_mu_eff(m) / 3.0, V0 = fem->h[0] * fem->h[1] * fem->h[2] / 6.0;
+    double *D = dinv;
+    for (a = 0; a < nn; a++) D[3 * a] = 0;
+    if (precond) {
+        for (t = 0; t < fem->ntets; t++) {
+            int nd[4], p = (int)(t % 6);
+            const int *ax = lce__fem_perm[p];
+            double w0 = 1.0 / (fem->h[ax[0]] * fem->h[ax[0]]), w1 = 1.0 / (fem->h[ax[1]] * fem->h[ax[1]]);
+            double w2 = 1.0 / (fem->h[ax[2]] * fem->h[ax[2]]);
+            lce_fem_tet_nodes(fem, t, nd);
+            D[3 * nd[0]] += V0 * k * w0;
+            D[3 * nd[1]] += V0 * k * (w0 + w1);
+            D[3 * nd[2]] += V0 * k * (w1 + w2);
+            D[3 * nd[3]] += V0 * k * w2;
+        }
+    }
+    for (a = 0; a < nn; a++) {
+        double v = lce_fem_node_fixed(fem, a) ? 0.0 : precond ? (D[3 * a] > 0 ? 1.0 / D[3 * a] : 0.0) : 1.0;
+        dinv[3 * a] = dinv[3 * a + 1] = dinv[3 * a + 2] = v;
+    }
+}
+
+
+/* ---- Fourier preconditioner -------------------------------------------------------------
+   P = the stiffness of the slab linearised about the homogeneous state x = Fbar X, for a
+   translation-invariant discretisation: Fourier modes exp(i (kx X + ky Y)) in the periodic
+   directions (with the symbols (exp(i k h) - 1)/h of the mesh's difference quotients) and linear
+   elements in z (in-plane derivatives at both end nodes, weight 1/2 each), with the tangent
+   C = dP/dF of the law at Fbar (central differences of lce_law_pk1, step 1e-6, projected on its
+   positive part with a floor 1e-2 mu_eff: prestress makes the tangent indefinite in rotations).
+   Each mode's 3 (nz-1) x 3 (nz-1) Hermitian block-tridiagonal matrix is factored by a band
+   Cholesky (real embedding, bandwidth 11). Cost of one application: two 2D DFTs of 3 nz fields,
+   O(nx ny (nx + ny) nz), plus O(nx ny nz) band solves. The relaxed laws (R1, R2, USER) use the NH
+   tangent with the same mu and bulk (their own tangent at F = I is soft). */
+static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L, int nzf);
+static double *lce__fst_blue_make(long n);
+static long lce__fst_maxprime(long n);
+static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, const lce_fem_t *fem, const lce_material_t *m)
+{
+    long nx = fem->nx, ny = fem->ny, i, p;
+    int a, b, k;
+    double C[81], w[9], floor_, h = 1e-6;
+    lce_material_t mp = *m;
+    if (!st->twx) {
+        long mx = nx > ny ? nx : ny;
+        st->twx = (double *)LCE_MALLOC(2 * nx * sizeof(double));
+        st->twy = (double *)LCE_MALLOC(2 * ny * sizeof(double));
+        long Mb = 1;
+        while (Mb < 2 * mx - 1) Mb *= 2;
+        st->nthr = 1;
+#ifdef _OPENMP
+        st->nthr = omp_get_max_threads();
+#endif
+        st->linesz = 7 * mx + 128 + 2 * Mb + 12 * (long)fem->nz;
+        st->line = (double *)LCE_MALLOC((size_t)st->linesz * st->nthr * sizeof(double));
+        st->hre = (double *)LCE_MALLOC(2 * st->n3 * sizeof(double));
+        st->him = (double *)LCE_MALLOC(2 * st->n3 * sizeof(double));
+        st->band = (double *)LCE_MALLOC(6 * (size_t)fem->nz * 12 * sizeof(double));
+        st->rhs = (double *)LCE_MALLOC(6 * (size_t)fem->nz * sizeof(double));
+        if (!st->twx || !st->twy || !st->line || !st->hre || !st->him || !st->band || !st->rhs) return LCE_ERR_NOMEM;
+    }
+    for (p = 0; p < nx; p++) {
+        double th = 2.0 * LCE__PI * (double)p / (double)nx;
+        st->twx[2 * p] = cos(th); st->twx[2 * p + 1] = sin(th);
+    }
+    for (p = 0; p < ny; p++) {
+        double th = 2.0 * LCE__PI * (double)p / (double)ny;
+        st->twy[2 * p] = cos(th); st->twy[2 * p + 1] = sin(th);
+    }
+    (void)i;
+    {
+        int d;
+        for (d = 0; d < 2; d++) {
+            long n = d ? ny : nx;
+            if (!st->blue[d] && lce__fst_maxprime(n) > 64) {
+                st->blue[d] = lce__fst_blue_make(n);
+                if (!st->blue[d]) return LCE_ERR_NOMEM;
+            }
+        }
+    }
+    if (m->law == LCE_LAW_R1 || m->law == LCE_LAW_R2 || m->law == LCE_LAW_USER) {
+        mp = lce_material_default(LCE_LAW_NH);
+        mp.mu = m->mu; mp.bulk = m->bulk > 0 ? m->bulk : 100 * m->mu;
+    }
+    for (b = 0; b < 9; b++) {
+        double Fp[9], Fm[9], Pp[9], Pm[9], W;
+        memcpy(Fp, fem->Fbar, sizeof Fp); memcpy(Fm, fem->Fbar, sizeof Fm);
+        Fp[b] += h; Fm[b] -= h;
+        if (lce_law_pk1(&mp, Fp, &W, Pp, NULL) != LCE_OK || lce_law_pk1(&mp, Fm, &W, Pm, NULL) != LCE_OK)
+            return LCE_ERR_RANGE;
+        for (a = 0; a < 9; a++) C[9 * a + b] = (Pp[a] - Pm[a]) / (2 * h);
+    }
+    for (a = 0; a < 9; a++) for (b = a + 1; b < 9; b++) C[9 * a + b] = C[9 * b + a] = 0.5 * (C[9 * a + b] + C[9 * b + a]);
+    /* eigenvectors: rotate an identity alongside (Jacobi on [C | I] via the same rotations) */
+    {
+        double A[81], Q[81];
+        int sweep, pp, q, kk;
+        memcpy(A, C, sizeof A);
+        for (a = 0; a < 81; a++) Q[a] = (a % 10 == 0);
+        for (sweep = 0; sweep < 50; sweep++) {
+            double off = 0;
+            for (pp = 0; pp < 9; pp++) for (q = pp + 1; q < 9; q++) off += A[9 * pp + q] * A[9 * pp + q];
+            if (off < 1e-28 * (1 + A[0] * A[0])) break;
+            for (pp = 0; pp < 9; pp++) for (q = pp + 1; q < 9; q++) {
+                double apq = A[9 * pp + q], th, t, c, sn;
+                if (fabs(apq) < 1e-300) continue;
+                th = (A[9 * q + q] - A[9 * pp + pp]) / (2 * apq);
+                t = (th >= 0 ? 1.0 : -1.0) / (fabs(th) + sqrt(th * th + 1));
+                c = 1 / sqrt(t * t + 1); sn = t * c;
+                for (kk = 0; kk < 9; kk++) {
+                    double akp = A[9 * kk + pp], akq = A[9 * kk + q];
+                    A[9 * kk + pp] = c * akp - sn * akq; A[9 * kk + q] = sn * akp + c * akq;
+                    akp = Q[9 * kk + pp]; akq = Q[9 * kk + q];
+                    Q[9 * kk + pp] = c * akp - sn * akq; Q[9 * kk + q] = sn * akp + c * akq;
+                }
+                for (kk = 0; kk < 9; kk++) {
+                    double apk = A[9 * pp + kk], aqk = A[9 * q + kk];
+                    A[9 * pp + kk] = c * apk - sn * aqk; A[9 * q + kk] = sn * apk + c * aqk;
+                }
+            }
+        }
+        for (a = 0; a < 9; a++) w[a] = A[9 * a + a];
+        floor_ = 1e-2 * lce__fem_mu_eff(&mp);
+        for (a = 0; a < 9; a++) if (w[a] < floor_) w[a] = floor_;
+        for (a = 0; a < 9; a++) for (b = 0; b < 9; b++) {
+            double sum = 0;
+            for (k = 0; k < 9; k++) sum += Q[9 * a + k] * w[k] * Q[9 * b + k];
+            st->C[9 * a + b] = sum;
+        }
+    }
+    {
+        /* factor every mode once (if the factors fit in 2^27 doubles, else per application) */
+        int nzf = fem->nz - 1 - fem->clamp_top;
+        double sz = (double)nx * ny * 6 * nzf * 12;
+        long qq, pp;
+        LCE_FREE(st->factors); st->factors = NULL;
+        if (sz < 134217728.0) st->factors = (double *)LCE_MALLOC((size_t)sz * sizeof(double));
+        if (st->factors)
+            for (qq = 0; qq < ny; qq++) for (pp = 0; pp < nx; pp++) {
+                double *L = st->factors + (size_t)(pp + nx * qq) * 6 * nzf * 12;
+                if (!lce__fst_mode_factor(st, fem, pp, qq, L, nzf)) L[0] = -1;
+            }
+    }
+    st->fourier = 1;
+    return LCE_OK;
+}
+
+/* solve one mode (p, q): rhs (6 nzf, interleaved re/im per node) overwritten by the solution */
+static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L, int nzf)
+{
+    const int bw = 11, N = 6 * nzf;
+    double dre[2], dim[2], hz = fem->h[2], wgt = 0.5 * fem->h[0] * fem->h[1] * fem->h[2];
+    int e, qq, a, b, i, kk, J, Lq, r, c, j;
+    if (fem->nx > 1) {  /* (e^{i theta} - 1)/h, theta = 2 pi p / nx */
+        dre[0] = (st->twx[2 * p] - 1.0) / fem->h[0];
+        dim[0] = st->twx[2 * p + 1] / fem->h[0];
+    } else { dre[0] = 0; dim[0] = 0; }
+    if (fem->ny > 1) {
+        dre[1] = (st->twy[2 * q] - 1.0) / fem->h[1];
+        dim[1] = st->twy[2 * q + 1] / fem->h[1];
+    } else { dre[1] = 0; dim[1] = 0; }
+    memset(L, 0, (size_t)N * (bw + 1) * sizeof(double));
+    for (e = 0; e < fem->nz - 1; e++) {
+        for (qq = 0; qq < 2; qq++) {
+            int qnode = e + qq;
+            /* beta[a][J] complex for local node a (0: e, 1: e+1) */
+            double br[2][3], bi[2][3];
+            for (a = 0; a < 2; a++) {
+                int on = (e + a == qnode);
+                br[a][0] = on ? dre[0] : 0; bi[a][0] = on ? dim[0] : 0;
+                br[a][1] = on ? dre[1] : 0; bi[a][1] = on ? dim[1] : 0;
+                br[a][2] = (a == 1 ? 1.0 : -1.0) / hz; bi[a][2] = 0;
+            }
+            for (a = 0; a < 2; a++) {
+                int fa = e + a - 1;
+                if (fa < 0 || fa >= nzf) continue;
+                for (b = 0; b < 2; b++) {
+                    int fb = e + b - 1;
+                    if (fb < 0 || fb >= nzf) continue;
+                    for (i = 0; i < 3; i++) for (kk = 0; kk < 3; kk++) {
+                        double Are = 0, Aim = 0;
+                        for (J = 0; J < 3; J++) for (Lq = 0; Lq < 3; Lq++) {
+                            double cc = st->C[9 * (3 * i + J) + 3 * kk + Lq];
+                            /* conj(beta_J(a)) beta_L(b) */
+                            double pr = br[a][J] * br[b][Lq] + bi[a][J] * bi[b][Lq];
+                            double pi_ = br[a][J] * bi[b][Lq] - bi[a][J] * br[b][Lq];
+                            Are += cc * pr; Aim += cc * pi_;
+                        }
+                        Are *= wgt; Aim *= wgt;
+                        /* real embedding: rows 6f + 3 reim + comp */
+                        {
+                            int r0 = 6 * fa + i, r1 = 6 * fa + 3 + i, c0 = 6 * fb + kk, c1 = 6 * fb + 3 + kk;
+                            if (r0 >= c0) L[r0 * (bw + 1) + (r0 - c0)] += Are;
+                            if (r0 >= c1) L[r0 * (bw + 1) + (r0 - c1)] -= Aim;
+                            if (r1 >= c0) L[r1 * (bw + 1) + (r1 - c0)] += Aim;
+                            if (r1 >= c1) L[r1 * (bw + 1) + (r1 - c1)] += Are;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    /* band Cholesky, L[r][r-c] */
+    for (c = 0; c < N; c++) {
+        double sum = L[c * (bw + 1)];
+        for (j = (c - bw > 0 ? c - bw : 0); j < c; j++) sum -= L[c * (bw + 1) + (c - j)] * L[c * (bw + 1) + (c - j)];
+        if (!(sum > 0)) return 0;
+        sum = sqrt(sum);
+        L[c * (bw + 1)] = sum;
+        for (r = c + 1; r < N && r <= c + bw; r++) {
+            double v = L[r * (bw + 1) + (r - c)];
+            for (j = (r - bw > 0 ? r - bw : 0); j < c; j++) v -= L[r * (bw + 1) + (r - j)] * L[c * (bw + 1) + (c - j)];
+            L[r * (bw + 1) + (r - c)] = v / sum;
+        }
+    }
+    return 1;
+}
+
+static void lce__fst_mode_solve(const double *L, double *x, int nzf)
+{
+    const int bw = 11, N = 6 * nzf;
+    int r, j;
+    for (r = 0; r < N; r++) {  /* forward */
+        double v = x[r];
+        for (j = (r - bw > 0 ? r - bw : 0); j < r; j++) v -= L[r * (bw + 1) + (r - j)] * x[j];
+        x[r] = v / L[r * (bw + 1)];
+    }
+    for (r = N - 1; r >= 0; r--) {  /* backward */
+        double v = x[r];
+        for (j = r + 1; j < N && j <= r + bw; j++) v -= L[j * (bw + 1) + (j - r)] * x[j];
+        x[r] = v / L[r * (bw + 1)];
+    }
+}
+
+/* mixed-radix FFT (Cooley-Tukey, decimation in time, the smallest prime factor first; a prime
+   radix r costs r per point per level), length n of a transform of length N = n s with the roots
+   tw of N: y[k] = sum_t x[t xs] W^(s t k), W = exp(sign 2 pi i / N). y contiguous. */
+static void lce__fst_fftrec(long n, long s, const double *xr, const double *xi, long xs, double *yr, double *yi,
+                            const double *tw, long N, int sign, double *tmp)
+{
+    long r = 2, mm, j, k, q;
+    if (n == 1) { yr[0] = xr[0]; yi[0] = xi[0]; return; }
+    if (n == 2) {
+        double ar = xr[0], ai = xi[0], br = xr[xs], bi = xi[xs];
+        yr[0] = ar + br; yi[0] = ai + bi; yr[1] = ar - br; yi[1] = ai - bi;
+        return;
+    }
+    while (r * r <= n && n % r) r++;
+    if (n % r) {
+        /* prime length: direct DFT from the strided input */
+        for (k = 0; k < n; k++) {
+            double sr = 0, si = 0;
+            long e = 0, step = (s * k) % N;
+            for (j = 0; j < n; j++) {
+                double c = tw[2 * e], sn = sign * tw[2 * e + 1], ar = xr[j * xs], ai = xi[j * xs];
+                sr += ar * c - ai * sn; si += ar * sn + ai * c;
+                e += step; if (e >= N) e -= N;
+            }
+            yr[k] = sr; yi[k] = si;
+        }
+        return;
+    }
+    mm = n / r;
+    for (j = 0; j < r; j++) lce__fst_fftrec(mm, s * r, xr + j * xs, xi + j * xs, xs * r, yr + j * mm, yi + j * mm, tw, N, sign, tmp);
+    for (k = 0; k < mm; k++) {
+        for (j = 0; j < r; j++) { tmp[2 * j] = yr[j * mm + k]; tmp[2 * j + 1] = yi[j * mm + k]; }
+        for (q = 0; q < r; q++) {
+            double sr = 0, si = 0;
+            long kk = k + q * mm;
+            long e = 0, step = (s * kk) % N;
+            for (j = 0; j < r; j++) {
+                double c = tw[2 * e], sn = sign * tw[2 * e + 1];
+                sr += tmp[2 * j] * c - tmp[2 * j + 1] * sn;
+                si += tmp[2 * j] * sn + tmp[2 * j + 1] * c;
+                e += step; if (e >= N) e -= N;
+            }
+            yr[kk] = sr; yi[kk] = si;
+        }
+    }
+}
+
+/* in-place iterative radix-2 FFT of length M = 2^k (roots tw of M), sign as lce__fst_fftrec */
+static void lce__fst_fft2(double *re, double *im, long M, const double *tw, int sign)
+{
+    long i, j, len, bit;
+    for (i = 1, j = 0; i < M; i++) {
+        for (bit = M >> 1; j & bit; bit >>= 1) j ^= bit;
+        j ^= bit;
+        if (i < j) { double t = re[i]; re[i] = re[j]; re[j] = t; t = im[i]; im[i] = im[j]; im[j] = t; }
+    }
+    for (len = 2; len <= M; len <<= 1) {
+        long half = len >> 1, step = M / len;
+        for (i = 0; i < M; i += len)
+            for (j = 0; j < half; j++) {
+                double wr = tw[2 * j * step], wi = sign * tw[2 * j * step + 1];
+                double *ar = re + i + j, *ai = im + i + j, *br = ar + half, *bi = ai + half;
+                double vr = *br * wr - *bi * wi, vi = *br * wi + *bi * wr;
+                *br = *ar - vr; *bi = *ai - vi; *ar += vr; *ai += vi;
+            }
+    }
+}
+
+/* Bluestein's chirp-z: a length-n DFT as a cyclic convolution of length M = 2^k >= 2n - 1, for
+   lengths with a large prime factor (the direct DFT costs n per point). Table layout (doubles):
+   [0] n, [1] M, c (2n: e^{-i pi j^2 / n}), roots of M (2M), FFT of the chirp filter for sign -1
+   and +1 (2M each), work (8M + 8). */
+static double *lce__fst_blue_make(long n)
+{
+    long M = 1, j;
+    double *T, *c, *tw, *B0, *w;
+    int sg;
+    while (M < 2 * n - 1) M *= 2;
+    T = (double *)LCE_MALLOC((size_t)(2 + 2 * n + 6 * M + 8 * M + 8) * sizeof(double));
+    if (!T) return NULL;
+    T[0] = (double)n; T[1] = (double)M;
+    c = T + 2; tw = c + 2 * n; B0 = tw + 2 * M; w = B0 + 4 * M;
+    for (j = 0; j < n; j++) {
+        double th = LCE__PI * (double)((j * j) % (2 * n)) / (double)n;
+        c[2 * j] = cos(th); c[2 * j + 1] = -sin(th);
+    }
+    for (j = 0; j < M; j++) { double th = 2 * LCE__PI * (double)j / (double)M; tw[2 * j] = cos(th); tw[2 * j + 1] = sin(th); }
+    for (sg = 0; sg < 2; sg++) {
+        /* b_m = e^{-sigma i pi m^2 / n} = c_m (sigma = +1) or conj(c_m) (sigma = -1), m in (-n, n) */
+        double *br = w, *bi = w + M, *Bh = B0 + 2 * M * sg;
+        double sgn = sg ? 1.0 : -1.0;
+        for (j = 0; j < M; j++) br[j] = bi[j] = 0;
+        for (j = 0; j < n; j++) {
+            double re = c[2 * j], im = sgn > 0 ? c[2 * j + 1] : -c[2 * j + 1];
+            br[j] = re; bi[j] = im;
+            if (j) { br[M - j] = re; bi[M - j] = im; }
+        }
+        lce__fst_fftrec(M, 1, br, bi, 1, w + 2 * M, w + 3 * M, tw, M, -1, w + 4 * M);
+        for (j = 0; j < M; j++) { Bh[2 * j] = w[2 * M + j]; Bh[2 * j + 1] = w[3 * M + j]; }
+    }
+    return T;
+}
+
+/* y = DFT of x (length n, stride xs), sign as lce__fst_fftrec; w: 2 M doubles of work */
+static void lce__fst_blue(const double *T, const double *xr, const double *xi, long xs, double *yr, double *yi,
+                          int sign, double *w)
+{
+    long n = (long)T[0], M = (long)T[1], j;
+    const double *c = T + 2, *tw = c + 2 * n, *Bh = tw + 2 * M + (sign > 0 ? 2 * M : 0);
+    double *ar = w, *ai = w + M;
+    for (j = 0; j < n; j++) {
+        /* a_j = x_j c_j^sigma, c^- = c, c^+ = conj(c) */
+        double cr = c[2 * j], ci = sign > 0 ? -c[2 * j + 1] : c[2 * j + 1], xr_ = xr[j * xs], xi_ = xi[j * xs];
+        ar[j] = xr_ * cr - xi_ * ci; ai[j] = xr_ * ci + xi_ * cr;
+    }
+    for (j = n; j < M; j++) ar[j] = ai[j] = 0;
+    lce__fst_fft2(ar, ai, M, tw, -1);
+    for (j = 0; j < M; j++) {
+        double pr = ar[j] * Bh[2 * j] - ai[j] * Bh[2 * j + 1], pi_ = ar[j] * Bh[2 * j + 1] + ai[j] * Bh[2 * j];
+        ar[j] = pr; ai[j] = pi_;
+    }
+    lce__fst_fft2(ar, ai, M, tw, 1);
+    for (j = 0; j < n; j++) {
+        double cr = c[2 * j], ci = sign > 0 ? -c[2 * j + 1] : c[2 * j + 1], vr = ar[j] / (double)M, vi = ai[j] / (double)M;
+        yr[j] = vr * cr - vi * ci; yi[j] = vr * ci + vi * cr;
+    }
+}
+
+static void lce__fst_fft(const double *blue, long n, const double *xr, const double *xi, long xs, double *yr, double *yi,
+                         const double *tw, int sign, double *tmp)
+{
+    if (blue) lce__fst_blue(blue, xr, xi, xs, yr, yi, sign, tmp);
+    else lce__fst_fftrec(n, 1, xr, xi, xs, yr, yi, tw, n, sign, tmp);
+}
+
+/* largest prime factor of n */
+static long lce__fst_maxprime(long n)
+{
+    long r = 2, mx = 1;
+    while (n > 1) {
+        while (r * r <= n && n % r) r++;
+        if (n % r) r = n;
+        if (r > mx) mx = r;
+        n /= r;
+        r = 2;
+    }
+    return mx;
+}
+
+/* z = P^-1 r (z may not alias r); clamped nodes get 0. The lines of each FFT pass and the modes
+   are independent: with OpenMP they are shared among threads, each line computed the same way
+   whatever the thread count (bitwise the same result). */
+static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *rin, double *z)
+{
+    long nx = fem->nx, ny = fem->ny, nz = fem->nz, mx = nx > ny ? nx : ny, nl, L;
+    double *Xr = st->hre, *Xi = st->him, *Yr = st->hre + st->n3, *Yi = st->him + st->n3;
+    double inv = 1.0 / (double)(nx * ny);
+    int nzf = (int)(nz - 1 - fem->clamp_top), nthr = st->nthr, par = fem->ntets >= 20000 && st->factors;
+    (void)nthr; (void)par;
+#ifdef _OPENMP
+#pragma omp parallel num_threads(nthr) if (par)
+#endif
+    {
+        int tid = 0;
+        double *buf, *lr, *li, *zero, *tmp, *x;
+        long i, j, k, pp, q, c, f, t;
+#ifdef _OPENMP
+        tid = omp_get_thread_num();
+#endif
+        /* zero: the imaginary part of the real input, read with stride 3; tmp: FFT work */
+        buf = st->line + (size_t)st->linesz * tid;
+        lr = buf; li = buf + mx; zero = buf + 2 * mx; tmp = buf + 5 * mx; x = buf + st->linesz - 12 * nz;
+        for (i = 0; i < 3 * mx; i++) zero[i] = 0;
+        /* forward along x (real input): X(p, j, k) = sum_i r(i) e^{-i theta_p i} */
+        nl = nz * ny * 3;
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+        for (L = 0; L < nl; L++) {
+            long b;
+            c = L % 3; j = (L / 3) % ny; k = L / (3 * ny);
+            b = 3 * nx * (j + ny * k) + c;
+            lce__fst_fft(st->blue[0], nx, rin + b, zero, 3, lr, li, st->twx, -1, tmp);
+            for (pp = 0; pp < nx; pp++) { Xr[b + 3 * pp] = lr[pp]; Xi[b + 3 * pp] = li[pp]; }
+        }
+        /* along y */
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+        for (L = 0; L < nz * nx * 3; L++) {
+            long b;
+            c = L % 3; pp = (L / 3) % nx; k = L / (3 * nx);
+            b = 3 * (pp + nx * ny * k) + c;
+            lce__fst_fft(st->blue[1], ny, Xr + b, Xi + b, 3 * nx, lr, li, st->twy, -1, tmp);
+            for (q = 0; q < ny; q++) { Yr[b + 3 * nx * q] = lr[q]; Yi[b + 3 * nx * q] = li[q]; }
+        }
+        /* band solve per mode over the free layers k = 1 .. nzf; the input is real, so the mode
+           (-p, -q) is the complex conjugate of (p, q): solved once, copied after */
+#ifdef _OPENMP
+#pragma omp for schedule(dynamic, 4)
+#endif
+        for (t = 0; t < nx * ny; t++) {
+            long cp, cq;
+            pp = t % nx; q = t / nx; cp = (nx - pp) % nx; cq = (ny - q) % ny;
+            if (cp + nx * cq < t) continue;
+            for (f = 0; f < nzf; f++) for (c = 0; c < 3; c++) {
+                long a = 3 * (pp + nx * (q + ny * (f + 1))) + c;
+                x[6 * f + c] = Yr[a]; x[6 * f + 3 + c] = Yi[a];
+            }
+            {
+                /* factors stored (parallel), else factored here in st->band (serial: par = 0) */
+                const double *Lf = st->factors ? st->factors + (size_t)t * 6 * nzf * 12 : st->band;
+                int ok = st->factors ? 1 : lce__fst_mode_factor(st, fem, pp, q, st->band, nzf);
+                /* not positive definite cannot happen with the PSD-projected tangent; else identity */
+                if (ok && Lf[0] > 0) lce__fst_mode_solve(Lf, x, nzf);
+            }
+            for (f = 0; f < nzf; f++) for (c = 0; c < 3; c++) {
+                long a = 3 * (pp + nx * (q + ny * (f + 1))) + c;
+                Yr[a] = x[6 * f + c]; Yi[a] = x[6 * f + 3 + c];
+            }
+        }
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+        for (t = 0; t < nx * ny; t++) {
+            long cp, cq;
+            pp = t % nx; q = t / nx; cp = (nx - pp) % nx; cq = (ny - q) % ny;
+            if (cp + nx * cq < t)
+                for (f = 0; f < nzf; f++) for (c = 0; c < 3; c++) {
+                    long a = 3 * (pp + nx * (q + ny * (f + 1))) + c, b2 = 3 * (cp + nx * (cq + ny * (f + 1))) + c;
+                    Yr[a] = Yr[b2]; Yi[a] = -Yi[b2];
+                }
+            for (c = 0; c < 3; c++) {
+                Yr[3 * t + c] = Yi[3 * t + c] = 0;
+                if (fem->clamp_top) Yr[3 * (t + nx * ny * (nz - 1)) + c] = Yi[3 * (t + nx * ny * (nz - 1)) + c] = 0;
+            }
+        }
+        /* inverse along y (+ sign) into X, then along x into z (real part), / (nx ny) */
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+        for (L = 0; L < nz * nx * 3; L++) {
+            long b;
+            c = L % 3; pp = (L / 3) % nx; k = L / (3 * nx);
+            b = 3 * (pp + nx * ny * k) + c;
+            lce__fst_fft(st->blue[1], ny, Yr + b, Yi + b, 3 * nx, lr, li, st->twy, 1, tmp);
+            for (j = 0; j < ny; j++) { Xr[b + 3 * nx * j] = lr[j]; Xi[b + 3 * nx * j] = li[j]; }
+        }
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+        for (L = 0; L < nl; L++) {
+            long b;
+            c = L % 3; j = (L / 3) % ny; k = L / (3 * ny);
+            b = 3 * nx * (j + ny * k) + c;
+            lce__fst_fft(st->blue[0], nx, Xr + b, Xi + b, 3, lr, li, st->twx, 1, tmp);
+            for (i = 0; i < nx; i++) z[b + 3 * i] = lr[i] * inv * st->dinv[b + 3 * i];
+        }
+    }
+}
+
+/* per-node 3x3 stiffness blocks K_a = sum_t V0 (B c c^T + mu_eff |g_a|^2 I), c = cof F g_a, with F of
+   the tets at u (u = NULL: F = Fbar) */
+static void lce__fst_blocks(const lce_fem_t *fem, const lce_material_t *m, const double *u, double *K)
+{
+    long t, a;
+    double V0 = fem->h[0] * fem->h[1] * fem->h[2] / 6.0, mu = lce__fem_mu_eff(m);
+    double B = m->bulk > 0 ? m->bulk : 0;
+    memset(K, 0, 9 * fem->nnodes * sizeof(double));
+    for (t = 0; t < fem->ntets; t++) {
+        long cell = t / 6;
+        int p = (int)(t % 6), i = (int)(cell % fem->nx), j = (int)((cell / fem->nx) % fem->ny);
+        int k = (int)(cell / ((long)fem->nx * fem->ny)), c[4], n, q, r;
+        long nd[4];
+        double F[9], cof[9], g[4][3], sg[3];
+        lce__fem_corners(lce__fem_start(fem, i, j), p, c);
+        for (n = 0; n < 4; n++)
+            nd[n] = lce_fem_node(fem, i + (c[n] & 1), j + ((c[n] >> 1) & 1), k + ((c[n] >> 2) & 1));
+        for (n = 0; n < 3; n++) {
+            int ax = lce__fem_perm[p][n];
+            sg[n] = ((c[n + 1] >> ax) & 1) ? 1.0 : -1.0;
+            for (r = 0; r < 3; r++) {
+                double col = fem->Fbar[3 * r + ax];
+                if (u) col += sg[n] * (u[3 * nd[n + 1] + r] - u[3 * nd[n] + r]) / fem->h[ax];
+                F[3 * r + ax] = col;
+            }
+        }
+        /* cof F = [F1 x F2, F2 x F0, F0 x F1] as rows of columns: cof_{r s} = dJ/dF_{r s} */
+        for (n = 0; n < 3; n++) {
+            int s1 = (n + 1) % 3, s2 = (n + 2) % 3;
+            double c1[3] = {F[s1], F[3 + s1], F[6 + s1]}, c2[3] = {F[s2], F[3 + s2], F[6 + s2]};
+            cof[n] = c1[1] * c2[2] - c1[2] * c2[1];
+            cof[3 + n] = c1[2] * c2[0] - c1[0] * c2[2];
+            cof[6 + n] = c1[0] * c2[1] - c1[1] * c2[0];
+        }
+        for (n = 0; n < 4; n++) for (r = 0; r < 3; r++) g[n][r] = 0;
+        for (n = 0; n < 3; n++) {
+            int ax = lce__fem_perm[p][n];
+            g[n][ax] -= sg[n] / fem->h[ax];
+            g[n + 1][ax] += sg[n] / fem->h[ax];
+        }
+        for (n = 0; n < 4; n++) {
+            double cv[3], gg = g[n][0] * g[n][0] + g[n][1] * g[n][1] + g[n][2] * g[n][2];
+            double *Ka = K + 9 * nd[n];
+            for (r = 0; r < 3; r++) cv[r] = cof[3 * r] * g[n][0] + cof[3 * r + 1] * g[n][1] + cof[3 * r + 2] * g[n][2];
+            for (r = 0; r < 3; r++) for (q = 0; q < 3; q++) Ka[3 * r + q] += V0 * (B * cv[r] * cv[q] + (r == q) * mu * gg);
+        }
+    }
+    for (a = 0; a < fem->nnodes; a++) if (lce_fem_node_fixed(fem, a)) {
+        memset(K + 9 * a, 0, 9 * sizeof(double));
+        K[9 * a] = K[9 * a + 4] = K[9 * a + 8] = 1;
+    }
+}
+
+/* st->T = K_cur^-1/2 K_ref^1/2 per node (with Fourier), or K_cur^-1 (without) */
+static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *fem, const lce_material_t *m)
+{
+    long a, nn = fem->nnodes;
+    double *Kr;
+    if (!st->T) { st->T = (double *)LCE_MALLOC(9 * nn * sizeof(double)); if (!st->T) return LCE_ERR_NOMEM; }
+    Kr = (double *)LCE_MALLOC(9 * nn * sizeof(double));
+    if (!Kr) return LCE_ERR_NOMEM;
+    lce__fst_blocks(fem, m, fem->u, st->T);
+    lce__fst_blocks(fem, m, NULL, Kr);
+    for (a = 0; a < nn; a++) {
+        double w[3], V[9], wr[3], Vr[9], A[9], Bm[9];
+        int r, q, k;
+        lce_eig3_sym(st->T + 9 * a, w, V);
+        lce_eig3_sym(Kr + 9 * a, wr, Vr);
+        for (k = 0; k < 3; k++) { if (!(w[k] > 0)) w[k] = 1e-300; if (!(wr[k] > 0)) wr[k] = 1e-300; }
+        for (r = 0; r < 3; r++) for (q = 0; q < 3; q++) {
+            double x = 0, y = 0;
+            for (k = 0; k < 3; k++) {
+                x += V[3 * r + k] * V[3 * q + k] / (st->fourier ? sqrt(w[k]) : w[k]);
+                y += Vr[3 * r + k] * Vr[3 * q + k] * sqrt(wr[k]);
+            }
+            A[3 * r + q] = x; Bm[3 * r + q] = y;
+        }
+        if (st->fourier) lce_m3_mul(st->T + 9 * a, A, Bm);
+        else memcpy(st->T + 9 * a, A, sizeof A);
+    }
+    LCE_FREE(Kr);
+    st->blocks = 1;
+    return LCE_OK;
+}
+
+/* out = P^-1 in (out may alias in only for the diagonal preconditioners) */
+static void lce__fst_prec(lce_fem_static_t *st, const lce_fem_t *fem, const double *in, double *out)
+{
+    long i, a;
+    if (st->blocks && st->fourier) {
+        /* T P_F^-1 T^T */
+        double *w = st->gt == out ? st->xt : st->gt;
+        for (a = 0; a < fem->nnodes; a++) {
+            const double *T = st->T + 9 * a, *v = in + 3 * a;
+            w[3 * a] = T[0] * v[0] + T[3] * v[1] + T[6] * v[2];
+            w[3 * a + 1] = T[1] * v[0] + T[4] * v[1] + T[7] * v[2];
+            w[3 * a + 2] = T[2] * v[0] + T[5] * v[1] + T[8] * v[2];
+        }
+        lce__fst_fourier_apply(st, fem, w, out);
+        for (a = 0; a < fem->nnodes; a++) {
+            const double *T = st->T + 9 * a;
+            double v[3];
+            v[0] = out[3 * a]; v[1] = out[3 * a + 1]; v[2] = out[3 * a + 2];
+            out[3 * a] = T[0] * v[0] + T[1] * v[1] + T[2] * v[2];
+            out[3 * a + 1] = T[3] * v[0] + T[4] * v[1] + T[5] * v[2];
+            out[3 * a + 2] = T[6] * v[0] + T[7] * v[1] + T[8] * v[2];
+        }
+    } else if (st->blocks) {
+        for (a = 0; a < fem->nnodes; a++) {
+            const double *T = st->T + 9 * a, *v = in + 3 * a;
+            double o0 = T[0] * v[0] + T[1] * v[1] + T[2] * v[2], o1 = T[3] * v[0] + T[4] * v[1] + T[5] * v[2];
+            double o2 = T[6] * v[0] + T[7] * v[1] + T[8] * v[2];
+            out[3 * a] = o0 * st->dinv[3 * a]; out[3 * a + 1] = o1 * st->dinv[3 * a]; out[3 * a + 2] = o2 * st->dinv[3 * a];
+        }
+    } else if (st->fourier) lce__fst_fourier_apply(st, fem, in, out);
+    else for (i = 0; i < st->n3; i++) out[i] = st->dinv[i] * in[i];
+}
+
+static double lce__fst_dot(const double *a, const double *b, long n)
+{
+    /* four partial sums in a fixed order: deterministic, and not limited by one add chain */
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    long i = 0;
+    for (; i + 4 <= n; i += 4) { s0 += a[i] * b[i]; s1 += a[i + 1] * b[i + 1]; s2 += a[i + 2] * b[i + 2]; s3 += a[i + 3] * b[i + 3]; }
+    for (; i < n; i++) s0 += a[i] * b[i];
+    return (s0 + s1) + (s2 + s3);
+}
+
+static double lce__fst_dot3(const double *a, const double *w, const double *b, long n)
+{
+    double s0 = 0, s1 = 0, s2 = 0;
+    long i;
+    for (i = 0; i + 3 <= n; i += 3) { s0 += a[i] * w[i] * b[i]; s1 += a[i + 1] * w[i + 1] * b[i + 1]; s2 += a[i + 2] * w[i + 2] * b[i + 2]; }
+    return s0 + s1 + s2;
+}
+
+/* largest nodal |v| (Euclidean per node) */
+static double lce__fst_maxnode(const double *v, long n3)
+{
+    double mx = 0;
+    long a;
+    for (a = 0; a < n3; a += 3) {
+        double q = v[a] * v[a] + v[a + 1] * v[a + 1] + v[a + 2] * v[a + 2];
+        if (q > mx) mx = q;
+    }
+    return sqrt(mx);
+}
+
+/* L-BFGS two-loop: d = -H g */
+static void lce__fst_direction(lce_fem_static_t *st, const lce_fem_t *fem, const double *g, double *d)
+{
+    long n3 = st->n3, i, j, k = st->npairs, M = st->memory;
+    double *al = st->work;  /* max(n3, memory) doubles: alpha_i */
+    double *q = d;
+    memcpy(q, g, n3 * sizeof(double));
+    for (j = 0; j < k; j++) {
+        long s = ((st->head - 1 - j) % M + M) % M;
+        double a = st->rho[s] * lce__fst_dot(st->S + s * n3, q, n3), *y = st->Y + s * n3;
+        al[j] = a;
+        for (i = 0; i < n3; i++) q[i] -= a * y[i];
+    }
+    lce__fst_prec(st, fem, q, st->xt);
+    for (i = 0; i < n3; i++) q[i] = st->gamma * st->xt[i];
+    for (j = k - 1; j >= 0; j--) {
+        long s = ((st->head - 1 - j) % M + M) % M;
+        double b = st->rho[s] * lce__fst_dot(st->Y + s * n3, q, n3), *sv = st->S + s * n3;
+        for (i = 0; i < n3; i++) q[i] += (al[j] - b) * sv[i];
+    }
+    for (i = 0; i < n3; i++) d[i] = -d[i];
+}
+
+static void lce__fst_eta(lce_fem_static_t *st, double fres, double ftol)
+{
+    int i, h;
+    double l;
+    if (!(fres > 0)) return;
+    if (st->best_fres < 0 || fres < st->best_fres) st->best_fres = fres;
+    l = log10(st->best_fres);
+    if (st->iter % st->samp_stride == 0) {
+        if (st->nsamp == 64) {
+            for (i = 0; i < 32; i++) { st->samp_e[i] = st->samp_e[2 * i]; st->samp_l[i] = st->samp_l[2 * i]; }
+            st->nsamp = 32; st->samp_stride *= 2;
+        }
+        st->samp_e[st->nsamp] = (double)st->evals; st->samp_l[st->nsamp] = l; st->nsamp++;
+    }
+    /* the sample nearest to half the evaluations so far */
+    h = 0;
+    for (i = 0; i < st->nsamp; i++) if (st->samp_e[i] <= 0.5 * st->evals) h = i;
+    st->eta_evals = -1;
+    if (st->nsamp >= 2 && st->evals > st->samp_e[h]) {
+        double rate = (st->samp_l[h] - l) / (st->evals - st->samp_e[h]);
+        if (rate > 0) st->eta_evals = (l - log10(ftol)) / rate;
+        if (st->eta_evals < 0) st->eta_evals = 0;
+    }
+}
+
+static double lce__fst_fres(const double *g, long n3, double scale)
+{
+    return lce__fst_maxnode(g, n3) / scale;
+}
+
+LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, const lce_fem_solve_options_t *opts,
+                                   const lce_fem_static_options_t *sopts, lce_fem_static_t *st_in,
+                                   lce_fem_stats_t *stats, long *evals_out)
+{
+    lce_fem_solve_options_t o = opts ? *opts : lce_fem_solve_options_default();
+    lce_fem_static_options_t so = sopts ? *sopts : lce_fem_static_options_default();
+    lce_fem_static_t tmp, *st = st_in;
+    lce_fem_stats_t s;
+    double hbar2, scale, hmin, *u, *g, *d, *xt, *gt;
+    long n3, i, ev0 = st_in ? st_in->evals : 0, step0 = fem ? fem->steps : 0;
+    lce_result r = LCE_OK, rf;
+    if (!fem || !m || !fem->u) return LCE_ERR_ARGS;
+    if (o.max_steps < 0 || !(so.max_step > 0) || so.max_trials < 1) return LCE_ERR_ARGS;
+    if (o.monitor_every <= 0) o.monitor_every = 100;
+    if (!st) {
+        r = lce_fem_static_create(&tmp, fem, &so);
+        if (r != LCE_OK) return r;
+        st = &tmp;
+    } else if (st->n3 != 3 * fem->nnodes) return LCE_ERR_ARGS;
+    n3 = st->n3; u = fem->u; g = st->g; d = st->d; xt = st->xt; gt = st->gt;
+    hbar2 = pow(fem->h[0] * fem->h[1] * fem->h[2], 2.0 / 3.0);
+    scale = m->mu * hbar2;
+    hmin = fem->h[0] < fem->h[1] ? fem->h[0] : fem->h[1];
+    if (fem->h[2] < hmin) hmin = fem->h[2];
+    lce__fst_precond(fem, m, so.precond == 1, st->dinv);
+    st->fourier = 0; st->blocks = 0;
+    if ((so.precond == 2 || so.precond == 3) && st->method != LCE_FEM_STATIC_FIRE2) {
+        r = lce__fst_fourier_setup(st, fem, m);
+        if (r != LCE_OK) goto done;
+    }
+    if ((so.precond == 3 || so.precond == 4) && st->method != LCE_FEM_STATIC_FIRE2) {
+        r = lce__fst_blocks_setup(st, fem, m);
+        if (r != LCE_OK) goto done;
+    }
+    if (so.energy == 0) st->force_mode = 1;
+    memset(&s, 0, sizeof s);
+    memset(fem->v, 0, n3 * sizeof(double));
+    fem->fail.why = LCE_OK; fem->fail.tet = -1;
+    ev0 = st->evals; step0 = fem->steps;
+    if (!st->have_g) {
+        rf = lce_fem_forces(fem, m, u, gt, &st->E);
+        st->evals++; fem->steps++;
+        if (rf != LCE_OK) { r = rf; goto done; }   /* the start itself is invalid */
+        for (i = 0; i < n3; i++) g[i] = -gt[i];
+        st->have_g = 1;
+    }
+    for (;;) {
+        double fres = lce__fst_fres(g, n3, scale);
+        s.energy = st->E; s.fres = fres; s.steps = fem->steps;
+        lce__fst_eta(st, fres, o.ftol);
+        s.converged = fres < o.ftol;
+        if (s.converged) { r = LCE_OK; break; }
+        if (fem->steps - step0 >= o.max_steps) { r = LCE_ERR_NOCONV; break; }
+        if (o.stop && *o.stop) { r = LCE_ERR_INTERRUPTED; break; }
+        if (o.monitor && (st->iter % o.monitor_every) == 0 &&
+            o.monitor(o.monitor_ctx, fem, &s)) { r = LCE_ERR_INTERRUPTED; break; }
+        if (st->method == LCE_FEM_STATIC_FIRE2) {
+            /* FIRE 2.0: v is st->d; f = -g. One evaluation per step. */
+            double dt0 = lce_fem_dt_stable(fem, m, o.rho, 1.0), dt, P = 0, vn, fn, mix;
+            double *v = d;
+            P = -lce__fst_dot(g, v, n3);
+            if (P > 0) {
+                st->fire_npos++;
+                if (st->fire_npos > 20) {
+                    st->fire_dt *= 1.1; if (st->fire_dt > so.fire_dtmax) st->fire_dt = so.fire_dtmax;
+                    st->fire_alpha *= 0.99;
+                }
+            } else if (st->iter > 0) {
+                st->fire_npos = 0;
+                st->fire_dt *= 0.5; if (st->fire_dt < 0.02) st->fire_dt = 0.02;
+                st->fire_alpha = 0.25;
+                for (i = 0; i < n3; i++) u[i] -= 0.5 * st->gamma * v[i];  /* gamma: last dt */
+                memset(v, 0, n3 * sizeof(double));
+            }
+            dt = st->fire_dt * dt0;
+            for (i = 0; i < n3; i++) v[i] -= dt * g[i] / (o.rho * fem->mass[i / 3]) * (st->dinv[i] > 0);
+            vn = sqrt(lce__fst_dot(v, v, n3)); fn = sqrt(lce__fst_dot(g, g, n3));
+            mix = fn > 0 ? st->fire_alpha * vn / fn : 0;
+            for (i = 0; i < n3; i++) { v[i] = (1.0 - st->fire_alpha) * v[i] - mix * g[i]; xt[i] = u[i] + dt * v[i]; }
+            rf = lce_fem_forces(fem, m, xt, gt, &st->E);
+            st->evals++; fem->steps++;
+            if (rf != LCE_OK) {
+                /* rejected: stop and shrink */
+                st->rejected++;
+                memset(v, 0, n3 * sizeof(double));
+                st->fire_dt *= 0.5; if (st->fire_dt < 0.02) st->fire_dt = 0.02;
+                st->fire_npos = 0; st->fire_alpha = 0.25;
+                rf = lce_fem_forces(fem, m, u, gt, &st->E);
+                st->evals++; fem->steps++;
+                if (rf != LCE_OK) { r = rf; break; }
+            } else memcpy(u, xt, n3 * sizeof(double));
+            for (i = 0; i < n3; i++) g[i] = -gt[i];
+            st->gamma = dt;
+            s.dt = dt;
+            st->iter++;
+            continue;
+        }
+        {
+            /* ---- direction ---- */
+            double phi0 = st->E, dphi0, a, lo = 0, hi = -1, dlo, dhi = 0, amax, Et = 0, dphit = 0;
+            int trial, accepted = 0, contra = 0;
+            if (st->method == LCE_FEM_STATIC_LBFGS) {
+                if (st->npairs == 0) st->gamma = 1.0;
+                lce__fst_direction(st, fem, g, d);
+            } else if (st->method == LCE_FEM_STATIC_NEWTON) {
+                /* truncated Newton: PCG on H d = -g to the relative residual eta (Eisenstat-Walker
+                   style: eta = min(0.1, sqrt(fres))), H p = (g(u + e p) - g(u)) / e with the
+                   largest nodal |e p| = 3e-8 min(h); stops at negative curvature (then the last
+                   iterate, or p itself on the first) */
+                double *rr = st->S, *z = st->S + n3, *pv = st->S + 2 * n3, *Hp = st->Y, rz, r0, rn;
+                double eta = sqrt(lce__fst_fres(g, n3, scale));
+                int it;
+                if (eta > 0.1) eta = 0.1;
+                for (i = 0; i < n3; i++) { d[i] = 0; rr[i] = -g[i]; }
+                lce__fst_prec(st, fem, rr, z);
+                memcpy(pv, z, n3 * sizeof(double));
+                rz = lce__fst_dot(rr, z, n3);
+                r0 = sqrt(lce__fst_dot(rr, rr, n3));
+                for (it = 0; it < 500; it++) {
+                    double ep = 3e-8 * hmin / lce__fst_maxnode(pv, n3), pHp, al, rzn, be;
+                    for (i = 0; i < n3; i++) xt[i] = u[i] + ep * pv[i];
+                    rf = lce_fem_forces(fem, m, xt, gt, &Et);
+                    st->evals++; fem->steps++;
+                    if (rf != LCE_OK) { if (it == 0) memcpy(d, pv, n3 * sizeof(double)); break; }
+                    for (i = 0; i < n3; i++) Hp[i] = (-gt[i] - g[i]) / ep;
+                    pHp = lce__fst_dot(pv, Hp, n3);
+                    if (!(pHp > 0)) { if (it == 0) memcpy(d, pv, n3 * sizeof(double)); break; }
+                    al = rz / pHp;
+                    for (i = 0; i < n3; i++) { d[i] += al * pv[i]; rr[i] -= al * Hp[i]; }
+                    rn = sqrt(lce__fst_dot(rr, rr, n3));
+                    if (rn <= eta * r0) break;
+                    lce__fst_prec(st, fem, rr, z);
+                    rzn = lce__fst_dot(rr, z, n3);
+                    be = rzn / rz; rz = rzn;
+                    for (i = 0; i < n3; i++) pv[i] = z[i] + be * pv[i];
+                }
+            } else {
+                /* PR+ with z = D^-1 g: beta = z+.(g+ - g) / z.g, kept in work via gt */
+                double *z = st->xt;
+                lce__fst_prec(st, fem, g, z);
+                if (st->iter == 0 || st->npairs == 0) {
+                    for (i = 0; i < n3; i++) d[i] = -z[i];
+                } else {
+                    double num = 0, den = st->rho[0], beta;
+                    for (i = 0; i < n3; i++) num += z[i] * (g[i] - st->Y[i]);
+                    beta = den > 0 ? num / den : 0;
+                    if (!(beta > 0)) beta = 0;
+                    for (i = 0; i < n3; i++) d[i] = -z[i] + beta * d[i];
+                }
+                st->rho[1 % st->memory] = lce__fst_dot(z, g, n3);
+            }
+            dphi0 = lce__fst_dot(g, d, n3);
+            if (!(dphi0 < 0)) {
+                st->restarts++; st->npairs = 0; st->gamma = 1.0;
+                lce__fst_prec(st, fem, g, st->xt);
+                for (i = 0; i < n3; i++) d[i] = -st->xt[i];
+                dphi0 = lce__fst_dot(g, d, n3);
+                if (!(dphi0 < 0)) { r = LCE_ERR_NOCONV; break; }
+            }
+            amax = so.max_step * hmin / lce__fst_maxnode(d, n3);
+            a = 1.0;  /* the L-BFGS step; D^-1 g is a Jacobi step, 1 too */
+            if ((st->method == LCE_FEM_STATIC_CG || (st->npairs == 0 && st->method == LCE_FEM_STATIC_LBFGS)) &&
+                st->last_a > 0) a = st->last_a;
+            if (a > amax) a = amax;
+            dlo = dphi0;
+            for (trial = 0; trial < so.max_trials; trial++) {
+                int wolfe, approx, bad;
+                for (i = 0; i < n3; i++) xt[i] = u[i] + a * d[i];
+                rf = lce_fem_forces(fem, m, xt, gt, &Et);
+                st->evals++; fem->steps++;
+                bad = rf != LCE_OK || !(Et - Et == 0);
+                if (bad) {
+                    st->rejected++;
+                    hi = a; dhi = 1e300;
+                    a = 0.5 * (lo + hi);
+                    continue;
+                }
+                dphit = -lce__fst_dot(gt, d, n3);  /* gt holds the forces */
+                wolfe = !st->force_mode && Et <= phi0 + 1e-4 * a * dphi0 && dphit >= 0.9 * dphi0;
+                approx = (st->force_mode || Et <= phi0 + so.energy_slack * fabs(phi0)) &&
+                         dphit >= 0.9 * dphi0 && dphit <= -0.8 * dphi0;
+                if (st->method == LCE_FEM_STATIC_CG) {
+                    /* CG wants a closer line minimum */
+                    wolfe = wolfe && fabs(dphit) <= 0.4 * fabs(dphi0);
+                    approx = approx && fabs(dphit) <= 0.4 * fabs(dphi0);
+                }
+                if (wolfe || approx) { accepted = 1; break; }
+                if (!st->force_mode && Et > phi0 + so.energy_slack * fabs(phi0) && dphit < 0) {
+                    /* the energy rose while the forces still point downhill */
+                    if (trial > 0 && so.energy < 0 && ++contra >= 2) st->force_mode = 1;
+                    hi = a; dhi = dphit;
+                    a = 0.5 * (lo + hi);
+                    continue;
+                }
+                if (dphit > 0 || (!st->force_mode && Et > phi0 + 1e-4 * a * dphi0)) {
+                    hi = a; dhi = dphit;
+                } else {
+                    lo = a; dlo = dphit;
+                }
+                if (hi < 0) {
+                    /* still descending steeply, no upper bound: extrapolate (secant), at most 4x,
+                       never beyond the step cap (accepted there: a trust-region step) */
+                    double an = dlo < 0 && dlo > dphi0 ? a * dphi0 / (dphi0 - dlo) : 4 * a;
+                    if (a >= amax) { accepted = 1; break; }
+                    if (an > 4 * a) an = 4 * a;
+                    if (an < 1.5 * a) an = 1.5 * a;
+                    if (an > amax) an = amax;
+                    a = an;
+                } else {
+                    double an, w = hi - lo;
+                    if (dhi < 1e299 && dhi > dlo) an = lo - dlo * w / (dhi - dlo);
+                    else an = 0.5 * (lo + hi);
+                    if (an < lo + 0.1 * w) an = lo + 0.1 * w;
+                    if (an > hi - 0.1 * w) an = hi - 0.1 * w;
+                    a = an;
+                }
+            }
+            if (!accepted) {
+                if (lo > 0) {
+                    /* a step that decreased (the energy, or f.d still < 0): take the best bracket end */
+                    a = lo;
+                    for (i = 0; i < n3; i++) xt[i] = u[i] + a * d[i];
+                    rf = lce_fem_forces(fem, m, xt, gt, &Et);
+                    st->evals++; fem->steps++;
+                    if (rf != LCE_OK) { r = rf; break; }
+                    accepted = 1;
+                } else {
+                    st->restarts++; st->npairs = 0; st->gamma = 1.0;
+                    st->last_a = 0;
+                    st->iter++;
+                    if (st->restarts > 50 && st->iter < 2 * st->restarts) { r = LCE_ERR_NOCONV; break; }
+                    continue;
+                }
+            }
+            /* ---- accept: pair s = a d, y = g+ - g ---- */
+            {
+                double sy, yy, ss, *sv, *yv;
+                long slot = st->head % st->memory;
+                sv = st->S + slot * n3; yv = st->Y + slot * n3;
+                if (st->method == LCE_FEM_STATIC_NEWTON) {
+                    for (i = 0; i < n3; i++) { u[i] = xt[i]; g[i] = -gt[i]; }
+                } else if (st->method == LCE_FEM_STATIC_CG) {
+                    /* keep the old gradient (Y) and z.g (rho[0]) for beta */
+                    memcpy(st->Y, g, n3 * sizeof(double));
+                    st->rho[0] = st->rho[1 % st->memory];
+                    for (i = 0; i < n3; i++) { u[i] = xt[i]; g[i] = -gt[i]; }
+                    st->npairs = 1;
+                } else {
+                    for (i = 0; i < n3; i++) {
+                        double gn = -gt[i];
+                        sv[i] = a * d[i]; yv[i] = gn - g[i];
+                        u[i] = xt[i]; g[i] = gn;
+                    }
+                    sy = lce__fst_dot(sv, yv, n3);
+                    if (st->fourier && st->npairs >= 2 && st->iter % 10 != 0) yy = sy / st->gamma;  /* keep gamma */
+                    else if (st->fourier) { lce__fst_prec(st, fem, yv, xt); yy = lce__fst_dot(yv, xt, n3); }
+                    else yy = lce__fst_dot3(yv, st->dinv, yv, n3);
+                    ss = lce__fst_dot(sv, sv, n3);
+                    if (sy > 1e-12 * sqrt(ss * lce__fst_dot(yv, yv, n3)) && yy > 0) {
+                        st->rho[slot] = 1.0 / sy;
+                        st->gamma = sy / yy;
+                        st->head = (st->head + 1) % st->memory;
+                        if (st->npairs < st->memory) st->npairs++;
+                    }
+                }
+                st->E = Et;
+                s.dt = st->last_a = a;
+                st->iter++;
+            }
+        }
+    }
+done:
+    for (i = 0; i < n3; i++) fem->f[i] = -g[i];
+    s.steps = fem->steps;
+    s.energy = st->E;
+    s.kinetic = 0; s.keres = 0;
+    if (stats) *stats = s;
+    if (evals_out) *evals_out = st->evals - ev0;
+    if (st == &tmp) lce_fem_static_free(&tmp);
+    return r;
+}
+
+#define LCE__FST_NHEAD 22
+LCEDEF long lce_fem_static_pack_size(const lce_fem_static_t *st, int memory)
+{
+    long n = LCE__FST_NHEAD + 128 + 2 * st->n3;
+    if (memory) n += 2 * (long)st->memory * st->n3 + st->memory;
+    return n;
+}
+
+LCEDEF void lce_fem_static_pack(const lce_fem_static_t *st, int memory, double *b)
+{
+    long k = 0, n3 = st->n3, i;
+    b[k++] = (double)n3; b[k++] = st->memory; b[k++] = st->method; b[k++] = memory ? 1 : 0;
+    b[k++] = memory ? (double)st->npairs : 0; b[k++] = (double)st->head; b[k++] = (double)st->iter;
+    b[k++] = st->have_g; b[k++] = st->force_mode; b[k++] = st->E; b[k++] = memory ? st->gamma : 1.0;
+    b[k++] = st->fire_dt; b[k++] = st->fire_alpha; b[k++] = (double)st->fire_npos;
+    b[k++] = (double)st->evals; b[k++] = (double)st->rejected; b[k++] = (double)st->restarts;
+    b[k++] = st->eta_evals; b[k++] = st->nsamp; b[k++] = (double)st->samp_stride; b[k++] = st->best_fres;
+    b[k++] = st->last_a;
+    for (i = 0; i < 64; i++) { b[k++] = st->samp_e[i]; b[k++] = st->samp_l[i]; }
+    memcpy(b + k, st->g, n3 * sizeof(double)); k += n3;
+    memcpy(b + k, st->d, n3 * sizeof(double)); k += n3;
+    if (memory) {
+        memcpy(b + k, st->S, (size_t)st->memory * n3 * sizeof(double)); k += st->memory * n3;
+        memcpy(b + k, st->Y, (size_t)st->memory * n3 * sizeof(double)); k += st->memory * n3;
+        memcpy(b + k, st->rho, st->memory * sizeof(double)); k += st->memory;
+    }
+}
+
+LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, long n)
+{
+    long k = 0, n3 = st->n3, i;
+    int memory;
+    if (n < LCE__FST_NHEAD + 128 + 2 * n3 || b[0] != (double)n3 || b[1] != st->memory || b[2] != st->method)
+        return LCE_ERR_FORMAT;
+    memory = b[3] != 0;
+    if (n != lce_fem_static_pack_size(st, memory)) return LCE_ERR_FORMAT;
+    k = 4;
+    st->npairs = (long)b[k++]; st->head = (long)b[k++]; st->iter = (long)b[k++];
+    st->have_g = (int)b[k++]; st->force_mode = (int)b[k++]; st->E = b[k++]; st->gamma = b[k++];
+    st->fire_dt = b[k++]; st->fire_alpha = b[k++]; st->fire_npos = (long)b[k++];
+    st->evals = (long)b[k++]; st->rejected = (long)b[k++]; st->restarts = (long)b[k++];
+    st->eta_evals = b[k++]; st->nsamp = (int)b[k++]; st->samp_stride = (long)b[k++]; st->best_fres = b[k++];
+    st->last_a = b[k++];
+    for (i = 0; i < 64; i++) { st->samp_e[i] = b[k++]; st->samp_l[i] = b[k++]; }
+    memcpy(st->g, b + k, n3 * sizeof(double)); k += n3;
+    memcpy(st->d, b + k, n3 * sizeof(double)); k += n3;
+    if (memory) {
+        memcpy(st->S, b + k, (size_t)st->memory * n3 * sizeof(double)); k += st->memory * n3;
+        memcpy(st->Y, b + k, (size_t)st->memory * n3 * sizeof(double)); k += st->memory * n3;
+        memcpy(st->rho, b + k, st->memory * sizeof(double)); k += st->memory;
+    } else {
+        st->npairs = 0; st->head = 0; st->gamma = 1.0;
+    }
+    return LCE_OK;
 }
 
 
@@ -7009,7 +8294,7 @@ done:
     return r;
 }
 
-#define LCE__FEM_MAGIC "LCEFEMC1"
+#define LCE__FEM_MAGIC "LCEFEMC2" /* C2: the static solver's state follows u and v */
 
 LCEDEF lce_result lce_fem_save(const lce_fem_t *fem, const char *path, const double *extra, int nextra)
 {
@@ -7036,6 +8321,14 @@ LCEDEF lce_result lce_fem_save(const lce_fem_t *fem, const char *path, const dou
     if (nextra) ok = ok && lce__le_write(fp, extra, 8, (size_t)nextra, &h);
     ok = ok && lce__le_write(fp, fem->u, 8, n3, &h);
     ok = ok && lce__le_write(fp, fem->v, 8, n3, &h);
+    {   /* the static solver's iteration state with its memory: a resumed stage is bitwise the
+           uninterrupted one */
+        double ns = fem->static_state ? (double)lce_fem_static_pack_size(fem->static_state, 1) : 0, *buf = NULL;
+        if (ns > 0 && !(buf = (double *)LCE_MALLOC((size_t)ns * sizeof(double)))) ok = 0;
+        if (buf) lce_fem_static_pack(fem->static_state, 1, buf);
+        ok = ok && lce__le_write(fp, &ns, 8, 1, &h);
+        if (buf) { ok = ok && lce__le_write(fp, buf, 8, (size_t)ns, &h); LCE_FREE(buf); }
+    }
     ok = ok && lce__le_write(fp, &h, 8, 1, NULL);
     if (!ok) { lce__file_abort(&out); return LCE_ERR_IO; }
     return lce__file_commit(&out);
@@ -7047,7 +8340,7 @@ LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, 
     char mg[8];
     uint64_t h = LCE_FNV1A_INIT, hf;
     int32_t hdr[6];
-    double L[3], Fb[9], sd[6], *ex = NULL, *u = NULL, *v = NULL;
+    double L[3], Fb[9], sd[6], *ex = NULL, *u = NULL, *v = NULL, *sbuf = NULL, ns = 0;
     size_t n3 = 3 * (size_t)fem->nnodes;
     lce_result r = LCE_ERR_FORMAT;
     int a;
@@ -7066,7 +8359,22 @@ LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, 
     if (!ex || !u || !v) { r = LCE_ERR_NOMEM; goto done; }
     if (hdr[5] && !lce__le_read(fp, ex, 8, (size_t)hdr[5], &h)) goto done;
     if (!lce__le_read(fp, u, 8, n3, &h) || !lce__le_read(fp, v, 8, n3, &h)) goto done;
+    if (!lce__le_read(fp, &ns, 8, 1, &h) || !(ns >= 0 && ns <= 1e10) || ns != floor(ns)) goto done;
+    if (ns > 0) {
+        if (!(sbuf = (double *)LCE_MALLOC((size_t)ns * sizeof(double)))) { r = LCE_ERR_NOMEM; goto done; }
+        if (!lce__le_read(fp, sbuf, 8, (size_t)ns, &h)) goto done;
+    }
     if (!lce__le_read(fp, &hf, 8, 1, NULL) || hf != h) goto done;
+    if (ns > 0) {
+        if (!fem->static_state) {
+            fem->static_state = (struct lce_fem_static *)LCE_MALLOC(sizeof(lce_fem_static_t));
+            if (!fem->static_state) { r = LCE_ERR_NOMEM; goto done; }
+            if (lce_fem_static_create(fem->static_state, fem, NULL) != LCE_OK) {
+                LCE_FREE(fem->static_state); fem->static_state = NULL; r = LCE_ERR_NOMEM; goto done;
+            }
+        }
+        if (lce_fem_static_unpack(fem->static_state, sbuf, (long)ns) != LCE_OK) goto done;
+    } else if (fem->static_state) lce_fem_static_reset(fem->static_state);
     memcpy(fem->u, u, n3 * sizeof(double));
     memcpy(fem->v, v, n3 * sizeof(double));
     memcpy(fem->Fbar, Fb, sizeof Fb);
@@ -7077,7 +8385,7 @@ LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, 
     r = LCE_OK;
 done:
     fclose(fp);
-    LCE_FREE(ex); LCE_FREE(u); LCE_FREE(v);
+    LCE_FREE(ex); LCE_FREE(u); LCE_FREE(v); LCE_FREE(sbuf);
     return r;
 }
 

@@ -112,6 +112,7 @@ typedef struct run {
     double *hbuf;
     int nonfinite;         /* the monitor saw a non-finite energy or residual */
     int ckpt_failed;       /* a periodic checkpoint could not be written (exit 3 at the end) */
+    int frame_failed;      /* a frame could not be written (exit 3 at the end) */
 } run;
 
 static const char *param_name(const run *R)
@@ -139,6 +140,45 @@ static double amplitude_over_t(const run *R, double *hbuf)
     mn = mx = hbuf[0];
     for (a = 1; a < n; a++) { if (hbuf[a] < mn) mn = hbuf[a]; if (hbuf[a] > mx) mx = hbuf[a]; }
     return (mx - mn) / R->fem.L[2];
+}
+
+/* A frame of the coarsening movie: <out>_frame_NNNNN.png (frame = total steps / frame_every, so a
+   resumed run continues the numbering) and a row of <out>_frames.csv: amplitude, rms and the two
+   strongest Fourier modes of the height map at that moment. */
+static void write_frame(run *R, long tot)
+{
+    const long k = tot / R->sc.frame_every, n = (long)R->fem.nx * R->fem.ny;
+    const double t = R->fem.L[2];
+    lce_fem_pattern_t pat;
+    lce_image_map_t mp;
+    char title[160], name[64];
+    double mean = 0, *img = (double *)malloc((size_t)n * sizeof(double));
+    long a;
+    FILE *fp;
+    if (!img) { R->frame_failed = 1; return; }
+    lce_fem_height(&R->fem, R->hbuf);
+    for (a = 0; a < n; a++) mean += R->hbuf[a] / n;
+    for (a = 0; a < n; a++) img[a] = (R->hbuf[a] - mean) / t;
+    memset(&mp, 0, sizeof mp);
+    snprintf(title, sizeof title, "height - mean, stage %d, step %ld (total %ld)", R->stage + 1, R->fem.steps, tot);
+    mp.v = img; mp.nx = R->fem.nx; mp.ny = R->fem.ny;
+    mp.x1 = R->fem.L[0] / t; mp.y1 = R->fem.L[1] / t;
+    mp.vmin = -R->sc.frame_range; mp.vmax = R->sc.frame_range;
+    mp.title = title; mp.xlabel = "x / t"; mp.ylabel = "y / t"; mp.vlabel = "height / t";
+    mp.arrow[0] = R->sc.n0[0]; mp.arrow[1] = R->sc.n0[1]; mp.arrow_label = "director n0";
+    snprintf(name, sizeof name, "_frame_%05ld.png", k);
+    if (lce_png_write_map(outp(R, name), &mp) != LCE_OK) R->frame_failed = 1;
+    if (lce_fem_pattern(&pat, R->hbuf, R->fem.nx, R->fem.ny, R->fem.L[0], R->fem.L[1], R->sc.n0) == LCE_OK &&
+        (fp = fopen(outp(R, "_frames.csv"), "a")) != NULL) {
+        if (ftell(fp) == 0)
+            fprintf(fp, "frame,stage,step,total_step,amplitude_over_t,rms_over_t,mx1,my1,wavelength1_over_t,angle1_deg,"
+                        "mx2,my2,wavelength2_over_t,angle2_deg\n");
+        fprintf(fp, "%ld,%d,%ld,%ld,%.6g,%.6g,%d,%d,%.6g,%.4g,%d,%d,%.6g,%.4g\n", k, R->stage + 1, R->fem.steps, tot,
+                pat.amplitude / t, pat.rms / t, pat.mode[0].mx, pat.mode[0].my, pat.mode[0].wavelength / t,
+                pat.mode[0].angle, pat.mode[1].mx, pat.mode[1].my, pat.mode[1].wavelength / t, pat.mode[1].angle);
+        if (fclose(fp) != 0) R->frame_failed = 1;
+    } else R->frame_failed = 1;
+    free(img);
 }
 
 static lce_result save_ckpt(run *R, int mid_stage)
@@ -208,6 +248,7 @@ static int monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
             R->ckpt_failed = 1;
         }
     }
+    if (R->sc.frame_every > 0 && tot % R->sc.frame_every == 0) write_frame(R, tot);
     if (R->sc.stop_after > 0 && tot - R->steps_at_start >= R->sc.stop_after) g_stop = 1;
     return g_stop;
 }
@@ -535,10 +576,11 @@ static int run_stages(run *R, int mid)
                 lce_rng_split(&rng, (uint64_t)R->sc.seed, (uint64_t)s);
                 lce_fem_perturb(&R->fem, R->sc.noise * R->fem.h[2], &rng);
             }
-            /* auto: FIRE grows patterns out of a flat state fastest, damped dynamics converges
-               patterned states far faster (make bench) */
+            /* auto: the static solver reaches a flat equilibrium in tens of times fewer force
+               evaluations than damped dynamics, but not a creased one (its preconditioner is the
+               homogeneous slab's), where damped dynamics is as good (make bench: bench_static) */
             R->method = R->sc.solver != SOLVER_AUTO ? R->sc.solver
-                        : amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold ? LCE_FEM_FIRE : LCE_FEM_DAMPED;
+                        : amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold ? LCE_FEM_STATIC : LCE_FEM_DAMPED;
         }
         /* the stage's step budget counts from its start: a resumed stage keeps what is left */
         R->solve.method = (lce_fem_method)R->method;
@@ -590,9 +632,10 @@ static int run_stages(run *R, int mid)
             return CLI_FAIL;
         }
         if (R->log) {
-            fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs\n",
+            fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld evals=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs\n",
                     s + 1, param_name(R), R->params[s], choice_name(ch_solver, R->method),
                     r == LCE_OK ? "converged" : "NOT-CONVERGED", R->fem.steps,
+                    R->fem.steps + (R->method == LCE_FEM_STATIC ? 0 : 1), /* the static solver counts evaluations as steps */
                     R->rec[R->nrec - 1].epv, ampt, st.fres, pat.mode[0].wavelength / R->fem.L[2], pat.mode[0].angle,
                     pat.mode[0].mx, pat.mode[0].my, now_s() - t0);
             fflush(R->log);
@@ -655,6 +698,7 @@ static int finish(run *R)
     }
     if (fflush(stdout) != 0 || ferror(stdout)) { cli_err("cannot write the summary to stdout: %s", strerror(errno)); rc = CLI_FAIL; }
     if (R->ckpt_failed) { cli_err("some periodic checkpoints could not be written (see above)"); rc = CLI_FAIL; }
+    if (R->frame_failed) { cli_err("some height-map frames could not be written"); rc = CLI_FAIL; }
     return rc;
 }
 
@@ -745,6 +789,12 @@ static int fem_main(run *R, int argc, char **argv)
     R->solve.monitor = monitor;
     R->solve.monitor_ctx = R;
     R->solve.monitor_every = R->sc.log_every < 100 ? R->sc.log_every : 100;
+    if (R->sc.frame_every > 0) { /* the monitor must see every frame's step */
+        long a = R->solve.monitor_every, b = R->sc.frame_every;
+        while (b) { long c = a % b; a = b; b = c; }
+        R->solve.monitor_every = a;
+        if (!resume) remove(outp(R, "_frames.csv"));
+    }
     rc = run_stages(R, mid);
     if (rc != CLI_OK) return rc;
     return finish(R);

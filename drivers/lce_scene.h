@@ -46,6 +46,8 @@ typedef struct scene {
     int threads, progress;
     double pattern_threshold, director_far;
     long stop_after;
+    long frame_every;            /* steps between height-map frames (0 = none) */
+    double frame_range;          /* colour range +-frame_range of the frames [units of t] */
     int line[64];                /* line of each key in the file, 0 = not given */
     const char *name;            /* the scene file's name (messages) */
 } scene_t;
@@ -72,7 +74,8 @@ static const choice_t ch_law[] = {{"nh", LCE_LAW_NH}, {"nh-spont", LCE_LAW_NH_SP
                                   {"ni", LCE_LAW_NI}, {"r1", LCE_LAW_R1}, {"r2", LCE_LAW_R2}, {NULL, 0}};
 static const choice_t ch_ramp[] = {{"none", RAMP_NONE}, {"lambda_s", RAMP_LAMBDA_S}, {"f", RAMP_F}, {NULL, 0}};
 /* solvers by name: a new lce_fem_method is one line here */
-static const choice_t ch_solver[] = {{"auto", SOLVER_AUTO}, {"damped", LCE_FEM_DAMPED}, {"fire", LCE_FEM_FIRE}, {NULL, 0}};
+static const choice_t ch_solver[] = {{"auto", SOLVER_AUTO}, {"damped", LCE_FEM_DAMPED}, {"fire", LCE_FEM_FIRE},
+                                     {"static", LCE_FEM_STATIC}, {NULL, 0}};
 static const choice_t ch_vtk[] = {{"none", 0}, {"final", 1}, {"stages", 2}, {NULL, 0}};
 static const choice_t ch_auto[] = {{"auto", -1}, {NULL, 0}};
 static const choice_t ch_start[] = {{"reference", 0}, {NULL, 0}};
@@ -110,7 +113,7 @@ static const key_t keys[] = {
     K("ramp_step", ramp_step, T_DBL, NULL, "|to - from|/10", 0, BIG, OPEN_LO, NULL, "increment between equilibrated stages"),
     K("unload", unload, T_BOOL, "0", NULL, 0, 1, 0, NULL, "1: after reaching ramp_to, ramp back to unload_to"),
     K("unload_to", unload_to, T_DBL, NULL, "ramp_from", 0, LS_MAX, 0, NULL, "last unloading value (with unload = 1)"),
-    K("solver", solver, T_ENUM, "auto", NULL, 0, 0, 0, ch_solver, "auto: fire while the surface is flat, damped (the paper's) once patterned"),
+    K("solver", solver, T_ENUM, "auto", NULL, 0, 0, 0, ch_solver, "auto: static (L-BFGS on the energy) while the surface is flat, damped (the paper's) once patterned"),
     K("rho", rho, T_DBL, "1", NULL, LMIN, LMAX, 0, NULL, "density [mass/length^3] (sets the time scale only)"),
     K("dt_factor", dt_factor, T_DBL, "0.5", NULL, 0, 1, OPEN_LO, NULL, "c in dt = c h sqrt(rho/(B + 4 mu_eff/3))"),
     K("damping", damping, T_DBL, "auto", NULL, 0, BIG, 0, ch_auto, "gamma [1/time] of damped dynamics; auto = 2 omega_1 (critical, slowest mode)"),
@@ -135,6 +138,8 @@ static const key_t keys[] = {
     K("progress", progress, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: progress and time left on stderr (-q overrides)"),
     K("pattern_threshold", pattern_threshold, T_DBL, "0.02", NULL, 0, BIG, OPEN_LO, NULL, "amplitude/thickness above which the surface counts as patterned"),
     K("director_far", director_far, T_DBL, "30", NULL, 0, 90, OPEN_LO | OPEN_HI, NULL, "degrees; a director further than this from n0 counts as microstructure"),
+    K("frame_every", frame_every, T_LONG, "0", NULL, 0, 1000000000, 0, NULL, "steps between frames <out>_frame_NNNNN.png of the height map, rows in <out>_frames.csv (0 = none)"),
+    K("frame_range", frame_range, T_DBL, "0.3", NULL, 0, BIG, OPEN_LO, NULL, "colour range +-R of the frames, in units of the thickness"),
     K("stop_after", stop_after, T_LONG, "0", NULL, 0, 2000000000, 0, NULL, "testing: behave as if interrupted (Ctrl-C) after this many steps of this process (0 = never)"),
     {NULL, 0, 0, NULL, NULL, 0, 0, 0, NULL, NULL}};
 #undef K
@@ -335,7 +340,9 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
             SCENE_ERR(given(s, "ramp_step") ? given(s, "ramp_step") : lr, "ramp_step = %g gives more than %d stages", s->ramp_step, MAX_STAGES);
     }
     /* the solver's options */
-    if (s->solver == LCE_FEM_FIRE && given(s, "damping")) SCENE_ERR(given(s, "damping"), "damping has no effect with solver = fire");
+    if ((s->solver == LCE_FEM_FIRE || s->solver == LCE_FEM_STATIC) && given(s, "damping"))
+        SCENE_ERR(given(s, "damping"), "damping has no effect with solver = %s", s->solver == LCE_FEM_FIRE ? "fire" : "static");
+    if (s->solver == LCE_FEM_STATIC && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = static");
     if (s->solver == LCE_FEM_DAMPED && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = damped");
     if (!s->checkpoint && given(s, "checkpoint_every")) SCENE_ERR(given(s, "checkpoint_every"), "checkpoint_every has no effect with checkpoint = 0");
     if (!s->log && given(s, "log_every")) SCENE_ERR(given(s, "log_every"), "log_every has no effect with log = 0");

@@ -1,0 +1,230 @@
+/* bench_static: the static solver (fem_static.h) against damped dynamics and FIRE on
+   (a) a flat NH-spont slab at lambda_s = 2.2 from the reference state, (b) a creased slab (the
+   2.45 stage from the 2.40 creased state), (c) the relaxed law R2 at f = 1 on a 2t x 2t x t
+   slab from F = I with noise (long: make validate runs it with a budget), (a3) = (a) on the 3D mesh
+   of scenes/default.scene. Prints: problem, solver, force evaluations, wall time, residual, E/V,
+   ratios of evaluations and time to damped dynamics. Usage: bench_static [abcd] [solver ids]
+   (ids: -1 damped, -2 fire, 0 lbfgs, 1 cg, 2 fire2, 3 newton; env MEM, PRE, MAXSTEP, DTMAX set the
+   static options, MON=n prints the residual every n iterations). Default: a, b, a3. */
+#define _POSIX_C_SOURCE 200809L
+#define LCE_IMPLEMENTATION
+#include "lce.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+typedef struct run {
+    long evals; double sec, fres, EV; lce_result r;
+} run_t;
+
+static int mon(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
+{
+    (void)ctx; (void)fem;
+    fprintf(stderr, "   steps %6ld fres %.3e E %.15e\n", st->steps, st->fres, st->energy);
+    return 0;
+}
+
+/* solver: -1 damped, -2 FIRE (lce_fem_relax), >= 0 lce_fem_static_method */
+static run_t solve(lce_fem_t *fem, const lce_material_t *m, int solver, double ftol, long budget)
+{
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_fem_stats_t st;
+    run_t R;
+    double t0 = now_s();
+    so.ftol = ftol; so.max_steps = budget;
+    if (getenv("MON")) { so.monitor = mon; so.monitor_every = atoi(getenv("MON")); }
+    lce_fem_solver_reset(fem);
+    if (solver < 0) {
+        so.method = solver == -1 ? LCE_FEM_DAMPED : LCE_FEM_FIRE;
+        R.r = lce_fem_relax(fem, m, &so, &st);
+        R.evals = st.steps + 1;
+    } else {
+        lce_fem_static_options_t sp = lce_fem_static_options_default();
+        lce_fem_static_t S;
+        sp.method = solver;
+        if (getenv("MEM")) sp.memory = atoi(getenv("MEM"));
+        if (getenv("PRE")) sp.precond = atoi(getenv("PRE"));
+        if (getenv("DTMAX")) sp.fire_dtmax = atof(getenv("DTMAX"));
+        if (getenv("MAXSTEP")) sp.max_step = atof(getenv("MAXSTEP"));
+        lce_fem_static_create(&S, fem, &sp);
+        R.r = lce_fem_minimize(fem, m, &so, &sp, &S, &st, &R.evals);
+        if (getenv("VERBOSE")) fprintf(stderr, "  iter %ld rejected %ld restarts %ld force_mode %d\n", S.iter, S.rejected, S.restarts, S.force_mode);
+        lce_fem_static_free(&S);
+    }
+    R.sec = now_s() - t0;
+    R.fres = st.fres;
+    R.EV = st.energy / (fem->L[0] * fem->L[1] * fem->L[2]);
+    return R;
+}
+
+static const char *sname(int s)
+{
+    return s == -1 ? "damped" : s == -2 ? "fire" : s == 0 ? "lbfgs" : s == 1 ? "cg" : s == 2 ? "fire2" : "newton";
+}
+
+static void row(const char *prob, int s, run_t R, const run_t *ref)
+{
+    printf("%-28s %-7s %9ld %9.2f %10.2e %18.12f", prob, sname(s), R.evals, R.sec, R.fres, R.EV);
+    if (ref) printf("  %7.1fx %6.1fx  %.1e", (double)ref->evals / R.evals, ref->sec / R.sec, fabs(R.EV - ref->EV) / fabs(ref->EV));
+    printf("  %s\n", R.r == LCE_OK ? "" : lce_result_string(R.r));
+    fflush(stdout);
+}
+
+static lce_fem_mesh_options_t mesh(double Lx, double Ly, double Lz, int nx, int ny, int nz)
+{
+    lce_fem_mesh_options_t o = lce_fem_mesh_options_default();
+    o.L[0] = Lx; o.L[1] = Ly; o.L[2] = Lz; o.n[0] = nx; o.n[1] = ny; o.n[2] = nz;
+    return o;
+}
+
+static int solvers[8], nsolvers, user_solvers = 0;
+static void set_solvers(int n, const int *list)
+{
+    int q;
+    if (user_solvers) return;
+    nsolvers = n;
+    for (q = 0; q < n; q++) solvers[q] = list[q];
+}
+static const int all_solvers[6] = {-1, -2, 0, 3, 1, 2}, main_solvers[3] = {-1, 0, 3}, crease_solvers[4] = {-1, -2, 0, 3};
+
+static void problem(const char *name, lce_fem_mesh_options_t o, const lce_material_t *m, const double *u0,
+                    double ftol, long budget)
+{
+    lce_fem_t fem;
+    run_t ref, R;
+    int q, have = 0;
+    lce_fem_create(&fem, &o);
+    for (q = 0; q < nsolvers; q++) {
+        memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+        R = solve(&fem, m, solvers[q], ftol, budget);
+        if (solvers[q] == -1) { ref = R; have = 1; }
+        row(name, solvers[q], R, have && solvers[q] != -1 ? &ref : NULL);
+    }
+    lce_fem_free(&fem);
+}
+
+int main(int argc, char **argv)
+{
+    int a;
+    const char *which = argc > 1 ? argv[1] : "abd";
+    if (argc > 2) { nsolvers = 0; user_solvers = 1; for (a = 2; a < argc && a < 10; a++) solvers[nsolvers++] = atoi(argv[a]); }
+    printf("static equilibrium: force evaluations (line-search trials and Hessian products included) and wall time\n"
+           "to the residual max|f|/(mu hbar^2) < ftol; ratios are damped dynamics / solver. Solvers: damped and fire\n"
+           "(lce_fem_relax), lbfgs (default: memory 20, Fourier preconditioner), newton (truncated Newton, same\n"
+           "preconditioner), cg (PR+), fire2 (FIRE 2.0 on lumped masses). OMP threads: default.\n");
+    printf("%-28s %-7s %9s %9s %10s %18s  %8s %7s  %s\n", "problem", "solver", "evals", "wall s", "residual", "E/V",
+           "evals/x", "time/x", "|dE/E|");
+    if (strchr(which, 'a')) {
+        lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 30, 0.1, 30, 1, 31);
+        lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
+        lce_fem_t fem;
+        lce_rng_t rng;
+        m.bulk = 100; m.lambda_s = 2.2;
+        lce_fem_create(&fem, &o);
+        lce_rng_seed(&rng, 4);
+        lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
+        set_solvers(6, all_solvers);
+        problem("(a) flat 30x1x31 ls 2.2", o, &m, fem.u, 1e-8, 400000);
+        lce_fem_free(&fem);
+    }
+    if (strchr(which, 'd')) {
+        /* (a) on the 3D mesh of scenes/default.scene */
+        lce_fem_mesh_options_t o = mesh(0.1, 0.05, 0.1, 30, 15, 31);
+        lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
+        lce_fem_t fem;
+        lce_rng_t rng;
+        m.bulk = 100; m.lambda_s = 2.2;
+        lce_fem_create(&fem, &o);
+        lce_rng_seed(&rng, 4);
+        lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
+        set_solvers(3, main_solvers);
+        problem("(a3) flat 30x15x31 ls 2.2", o, &m, fem.u, 1e-8, getenv("BUDGET") ? atol(getenv("BUDGET")) : 400000);
+        lce_fem_free(&fem);
+    }
+    if (strchr(which, 'b')) {
+        /* the 2.40 creased state: FIRE grows a crease at 2.45 out of the noisy flat state, the
+           static solver then relaxes it at 2.40 (cached in build/) */
+        lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 30, 0.1, 30, 1, 31);
+        lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
+        lce_fem_t fem;
+        const char *ck = "build/bench_static_b240.ckpt";
+        double hg[64], mn = 1e300, mx = -1e300;
+        int i;
+        m.bulk = 100;
+        lce_fem_create(&fem, &o);
+        if (lce_fem_load(ck, &fem, NULL, 0, NULL) != LCE_OK) {
+            lce_rng_t rng;
+            run_t R;
+            lce_rng_seed(&rng, 4);
+            lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
+            m.lambda_s = 2.45;
+            R = solve(&fem, &m, -2, 1e-6, 40000);
+            row("    prep: fire at 2.45", -2, R, NULL);
+            m.lambda_s = 2.40;
+            R = solve(&fem, &m, 0, 1e-10, 100000);
+            row("    prep: lbfgs at 2.40", 0, R, NULL);
+            lce_fem_save(ck, &fem, NULL, 0);
+        }
+        lce_fem_height(&fem, hg);
+        for (i = 0; i < fem.nx; i++) { if (hg[i] < mn) mn = hg[i]; if (hg[i] > mx) mx = hg[i]; }
+        printf("    2.40 state: amplitude/t = %.4f (creased if >> 0.02)\n", (mx - mn) / o.L[2]);
+        m.lambda_s = 2.45;
+        /* cg and fire2 take 190000 evaluations here (measured): left out */
+        set_solvers(4, crease_solvers);
+        problem("(b) creased 2.40->2.45", o, &m, fem.u, 1e-8, 400000);
+        lce_fem_free(&fem);
+    }
+    if (strchr(which, 'c')) {
+        /* the relaxed law (table route) at f = 1, 2t x 2t x t, 20 x 20 x 11 nodes, from F = I + noise */
+        lce_fem_mesh_options_t o = mesh(0.05, 0.05, 0.025, 20, 20, 11);
+        lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
+        lce_table_t *tab = NULL;
+        lce_fem_t fem;
+        lce_rng_t rng;
+        char err[256];
+        if (lce_tab_load(&tab, "results/r2_ls2_a0.05.lcet", err, sizeof err) != LCE_OK) {
+            printf("(c) skipped: %s\n", err);
+        } else {
+            lce_tab_material(&m, tab, 0);
+            m.bulk = 100; m.f = 1;
+            lce_fem_create(&fem, &o);
+            lce_rng_seed(&rng, 4);
+            lce_fem_perturb(&fem, 0.01 * fem.h[2], &rng);
+            set_solvers(3, main_solvers);
+            problem("(c) r2 f=1 20x20x11", o, &m, fem.u, 1e-6, getenv("BUDGET") ? atol(getenv("BUDGET")) : 400000);
+            lce_fem_free(&fem);
+            lce_tab_free(tab);
+        }
+    }
+    if (strchr(which, 'c')) {
+        /* the relaxed law (table route) at f = 1, 2t x 2t x t, 20 x 20 x 11 nodes, from F = I + noise */
+        lce_fem_mesh_options_t o = mesh(0.05, 0.05, 0.025, 20, 20, 11);
+        lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
+        lce_table_t *tab = NULL;
+        lce_fem_t fem;
+        lce_rng_t rng;
+        char err[256];
+        if (lce_tab_load(&tab, "results/r2_ls2_a0.05.lcet", err, sizeof err) != LCE_OK) {
+            printf("(c) skipped: %s\n", err);
+        } else {
+            lce_tab_material(&m, tab, 0);
+            m.bulk = 100; m.f = 1;
+            lce_fem_create(&fem, &o);
+            lce_rng_seed(&rng, 4);
+            lce_fem_perturb(&fem, 0.01 * fem.h[2], &rng);
+            set_solvers(3, main_solvers);
+            problem("(c) r2 f=1 20x20x11", o, &m, fem.u, 1e-6, getenv("BUDGET") ? atol(getenv("BUDGET")) : 400000);
+            lce_fem_free(&fem);
+            lce_tab_free(tab);
+        }
+    }
+    return 0;
+}

@@ -1,0 +1,322 @@
+/* Tests of the static solver (fem_static.h): a near-quadratic problem solved, energy decrease,
+   patch-test equilibrium, a rejected inverted trial, the forces-only line search, thread-count
+   independence, bitwise resume from a packed state, and the evaluation count. ~5 s at -O2. */
+#define _POSIX_C_SOURCE 200809L
+#define LCE_IMPLEMENTATION
+#include "../lce.h"
+#include "../fem_static.h"
+#include "harness.h"
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+static lce_fem_mesh_options_t mesh(double Lx, double Ly, double Lz, int nx, int ny, int nz)
+{
+    lce_fem_mesh_options_t o = lce_fem_mesh_options_default();
+    o.L[0] = Lx; o.L[1] = Ly; o.L[2] = Lz; o.n[0] = nx; o.n[1] = ny; o.n[2] = nz;
+    return o;
+}
+
+static lce_material_t nhs(double ls)
+{
+    lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
+    m.mu = 1; m.bulk = 100; m.lambda_s = ls;
+    return m;
+}
+
+static double maxabs(const double *a, long n)
+{
+    double m = 0;
+    long i;
+    for (i = 0; i < n; i++) if (fabs(a[i]) > m) m = fabs(a[i]);
+    return m;
+}
+
+static void noise(lce_fem_t *fem, double amp_h, uint64_t seed)
+{
+    lce_rng_t rng;
+    lce_rng_seed(&rng, seed);
+    lce_fem_perturb(fem, amp_h * fem->h[2], &rng);
+}
+
+/* energies seen by the monitor (one per iteration) */
+typedef struct { double E[4096]; int n; } trace_t;
+static int record(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
+{
+    trace_t *t = (trace_t *)ctx;
+    (void)fem;
+    if (t->n < 4096) t->E[t->n++] = st->energy;
+    return 0;
+}
+
+/* NH about the reference state with noise 1e-4 h: nearly the quadratic 1/2 u.K u, minimum u = 0.
+   Each preconditioner must reach 1e-12 and put u back to 0 (|u| <= 1e-10 h: the residual 1e-12
+   mu h^2 over the smallest stiffness ~ mu h gives |u| ~ 1e-12 h scale, 100x margin). */
+static void test_quadratic(void)
+{
+    static const int pre[4] = {0, 1, 2, 2};
+    int q;
+    for (q = 0; q < 4; q++) {
+        lce_fem_t fem;
+        /* the last: nx = 67, prime: the Bluestein FFT inside the preconditioner */
+        lce_fem_mesh_options_t o = q < 3 ? mesh(0.1, 0.1 / 12, 0.1, 12, 1, 13) : mesh(0.1, 0.1 / 67, 0.03, 67, 1, 7);
+        lce_material_t m = lce_material_default(LCE_LAW_NH);
+        lce_fem_solve_options_t so = lce_fem_solve_options_default();
+        lce_fem_static_options_t sp = lce_fem_static_options_default();
+        lce_fem_stats_t st;
+        long ev = 0;
+        lce_result r;
+        m.bulk = 10;
+        CHECK(lce_fem_create(&fem, &o) == LCE_OK);
+        noise(&fem, 1e-4, 7);
+        so.ftol = 1e-12; so.max_steps = 20000;
+        sp.precond = pre[q];
+        r = lce_fem_minimize(&fem, &m, &so, &sp, NULL, &st, &ev);
+        CHECK_MSG(r == LCE_OK, "precond %d: %s", pre[q], lce_result_string(r));
+        CHECK_MSG(maxabs(fem.u, 3 * fem.nnodes) < 1e-10 * fem.h[2], "precond %d: |u| = %g", pre[q],
+                  maxabs(fem.u, 3 * fem.nnodes));
+        CHECK(st.fres < 1e-12 && st.converged);
+        /* Fourier: the linearised operator is nearly exact here, so few evaluations (measured 18) */
+        if (pre[q] == 2) CHECK_MSG(ev < 60, "Fourier preconditioner took %ld evaluations", ev);
+        lce_fem_free(&fem);
+    }
+}
+
+/* the FFTs of the Fourier preconditioner: mixed radix (n = 30, 36) and Bluestein (n = 67, 151:
+   prime > 64) against the direct DFT, 1e-12 relative (round-off of O(log n) passes of O(n) sums) */
+static void test_fft(void)
+{
+    static const long ns[4] = {30, 36, 67, 151};
+    int q;
+    for (q = 0; q < 4; q++) {
+        long n = ns[q], j, k;
+        double *tw = (double *)malloc(2 * n * sizeof(double)), *xr = (double *)malloc(n * sizeof(double));
+        double *xi = (double *)malloc(n * sizeof(double)), *yr = (double *)malloc(n * sizeof(double));
+        double *yi = (double *)malloc(n * sizeof(double)), tmp[2048], err = 0, mag = 0;  /* 2 M (Bluestein) */
+        double *blue = lce__fst_maxprime(n) > 64 ? lce__fst_blue_make(n) : NULL;
+        int sign;
+        lce_rng_t rng;
+        lce_rng_seed(&rng, 21);
+        for (j = 0; j < n; j++) {
+            tw[2 * j] = cos(2 * LCE__PI * j / n); tw[2 * j + 1] = sin(2 * LCE__PI * j / n);
+            xr[j] = lce_rng_uniform(&rng) - 0.5; xi[j] = lce_rng_uniform(&rng) - 0.5;
+        }
+        CHECK((blue != NULL) == (n == 67 || n == 151));
+        for (sign = -1; sign <= 1; sign += 2) {
+            lce__fst_fft(blue, n, xr, xi, 1, yr, yi, tw, sign, tmp);
+            for (k = 0; k < n; k++) {
+                double sr = 0, si = 0;
+                for (j = 0; j < n; j++) {
+                    double th = sign * 2 * LCE__PI * (double)((j * k) % n) / n;
+                    sr += xr[j] * cos(th) - xi[j] * sin(th); si += xr[j] * sin(th) + xi[j] * cos(th);
+                }
+                err = fmax(err, fmax(fabs(sr - yr[k]), fabs(si - yi[k])));
+                mag = fmax(mag, fmax(fabs(sr), fabs(si)));
+            }
+        }
+        CHECK_MSG(err <= 1e-12 * mag, "n = %ld: error %g of %g", n, err, mag);
+        free(tw); free(xr); free(xi); free(yr); free(yi); LCE_FREE(blue);
+    }
+}
+
+/* energy decreases monotonically (energy mode: every accepted step passes Armijo or the slack
+   1e-11 |E| of the approximate Wolfe test) and matches damped dynamics' equilibrium */
+static void test_energy_decrease(void)
+{
+    lce_fem_t fem;
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 16, 0.1, 16, 1, 17);
+    lce_material_t m = nhs(2.0);
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_fem_stats_t st, sd;
+    static trace_t tr;
+    int i, mono = 1;
+    double *u0;
+    lce_fem_create(&fem, &o);
+    noise(&fem, 0.03, 3);
+    u0 = (double *)malloc(3 * fem.nnodes * sizeof(double));
+    memcpy(u0, fem.u, 3 * fem.nnodes * sizeof(double));
+    tr.n = 0;
+    so.ftol = 1e-9; so.max_steps = 20000; so.monitor = record; so.monitor_ctx = &tr; so.monitor_every = 1;
+    CHECK(lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, NULL) == LCE_OK);
+    for (i = 1; i < tr.n; i++) if (tr.E[i] > tr.E[i - 1] + 1e-11 * fabs(tr.E[i - 1])) mono = 0;
+    CHECK(tr.n > 3 && mono);
+    /* damped dynamics from the same start: the same E (1e-10 relative: both at ftol 1e-9) */
+    memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+    lce_fem_solver_reset(&fem);
+    so.monitor = NULL; so.method = LCE_FEM_DAMPED; so.max_steps = 200000;
+    CHECK(lce_fem_relax(&fem, &m, &so, &sd) == LCE_OK);
+    CHECK_NEAR(st.energy, sd.energy, 1e-10, 0);
+    free(u0);
+    lce_fem_free(&fem);
+}
+
+/* patch test: top and bottom clamped, Fbar = a homogeneous stretch and shear: x = Fbar X is the
+   equilibrium for any law (all elements have the same F); from noise 0.05 h the solver must
+   return to u = 0 (1e-9 h: residual 1e-11 over stiffness ~ mu h) */
+static void test_patch(void)
+{
+    static const lce_law_kind laws[2] = {LCE_LAW_NH, LCE_LAW_NH_SPONT};
+    int q;
+    for (q = 0; q < 2; q++) {
+        lce_fem_t fem;
+        lce_material_t m = nhs(1.6);
+        lce_fem_solve_options_t so = lce_fem_solve_options_default();
+        lce_fem_stats_t st;
+        lce_fem_mesh_options_t o = mesh(0.06, 0.05, 0.04, 6, 5, 5);
+        o.clamp_top = 1;
+        m.law = laws[q];
+        lce_fem_create(&fem, &o);
+        fem.Fbar[0] = 1.1; fem.Fbar[1] = 0.05; fem.Fbar[4] = 0.95; fem.Fbar[8] = 1.0 / (1.1 * 0.95);
+        noise(&fem, 0.05, 5);
+        so.ftol = 1e-11; so.max_steps = 5000;
+        CHECK(lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, NULL) == LCE_OK);
+        CHECK_MSG(maxabs(fem.u, 3 * fem.nnodes) < 1e-9 * fem.h[2], "law %d: |u| = %g", q, maxabs(fem.u, 3 * fem.nnodes));
+        lce_fem_free(&fem);
+    }
+}
+
+/* a trial step that inverts an element is rejected (backtrack), not a failure: without a
+   preconditioner the first trial is d = -g, which for mu = 1000 is ~1000x too long, so it hits the
+   step cap of 20 h and inverts elements */
+static void test_inverted_trial(void)
+{
+    lce_fem_t fem;
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 10, 0.1, 10, 1, 11);
+    lce_material_t m = lce_material_default(LCE_LAW_NH);
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_fem_static_options_t sp = lce_fem_static_options_default();
+    lce_fem_static_t S;
+    lce_fem_stats_t st;
+    lce_result r;
+    double E0;
+    m.mu = 1000; m.bulk = 1e5;
+    lce_fem_create(&fem, &o);
+    noise(&fem, 0.3, 11);
+    CHECK(lce_fem_forces(&fem, &m, fem.u, fem.f, &E0) == LCE_OK);  /* the start is valid */
+    sp.max_step = 20; sp.precond = 0;
+    CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
+    so.ftol = 1e-9; so.max_steps = 20000;
+    r = lce_fem_minimize(&fem, &m, &so, &sp, &S, &st, NULL);
+    CHECK_MSG(r == LCE_OK, "%s", lce_result_string(r));
+    CHECK_MSG(S.rejected > 0, "no trial was rejected (test does not exercise the path)");
+    CHECK(st.energy < E0);
+    lce_fem_static_free(&S);
+    lce_fem_free(&fem);
+}
+
+/* forces-only line search (energy = 0, the fallback for a law whose stress is not dE/dF) reaches
+   the same equilibrium as the energy line search (E to 1e-10, both at ftol 1e-9) */
+static void test_forces_only(void)
+{
+    lce_fem_t fem;
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 16, 0.1, 16, 1, 17);
+    lce_material_t m = nhs(2.1);
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_fem_static_options_t sp = lce_fem_static_options_default();
+    lce_fem_stats_t s1, s2;
+    double *u0;
+    lce_fem_create(&fem, &o);
+    noise(&fem, 0.03, 9);
+    u0 = (double *)malloc(3 * fem.nnodes * sizeof(double));
+    memcpy(u0, fem.u, 3 * fem.nnodes * sizeof(double));
+    so.ftol = 1e-9; so.max_steps = 20000;
+    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, NULL, &s1, NULL) == LCE_OK);
+    memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+    sp.energy = 0;
+    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, NULL, &s2, NULL) == LCE_OK);
+    CHECK_NEAR(s2.energy, s1.energy, 1e-10, 0);
+    free(u0);
+    lce_fem_free(&fem);
+}
+
+/* 1 and 2 threads give bitwise the same iterates and counts (>= 20000 tets: the parallel path) */
+static void test_threads(void)
+{
+#ifdef _OPENMP
+    lce_fem_t fem;
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1, 0.03, 24, 24, 7);
+    lce_material_t m = nhs(1.8);
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_fem_stats_t st;
+    double *u0, *u1;
+    long e1 = 0, e2 = 0;
+    int nt = omp_get_max_threads();
+    lce_fem_create(&fem, &o);
+    CHECK(fem.ntets >= 20000);
+    noise(&fem, 0.03, 13);
+    u0 = (double *)malloc(3 * fem.nnodes * sizeof(double));
+    u1 = (double *)malloc(3 * fem.nnodes * sizeof(double));
+    memcpy(u0, fem.u, 3 * fem.nnodes * sizeof(double));
+    so.ftol = 1e-30; so.max_steps = 40;  /* ~40 evaluations (the last line search may add a few) */
+    omp_set_num_threads(1);
+    lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, &e1);
+    memcpy(u1, fem.u, 3 * fem.nnodes * sizeof(double));
+    memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+    omp_set_num_threads(2);
+    lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, &e2);
+    CHECK(e1 == e2 && e1 >= 40);
+    CHECK(memcmp(u1, fem.u, 3 * fem.nnodes * sizeof(double)) == 0);
+    omp_set_num_threads(nt);
+    free(u0); free(u1);
+    lce_fem_free(&fem);
+#endif
+}
+
+/* interrupted after 25 evaluations, packed (with memory), unpacked into a fresh state, resumed:
+   bitwise the uninterrupted run, same total count; the evaluation count is fem->steps' increase */
+static void test_resume_and_count(void)
+{
+    lce_fem_t fem;
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 16, 0.1, 16, 1, 17);
+    lce_material_t m = nhs(2.0);
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_fem_static_options_t sp = lce_fem_static_options_default();
+    lce_fem_static_t A, B;
+    lce_fem_stats_t st;
+    double *u0, *u1, *buf;
+    long ev = 0, ev1 = 0, ev2 = 0, steps0, n;
+    lce_fem_create(&fem, &o);
+    noise(&fem, 0.03, 17);
+    u0 = (double *)malloc(3 * fem.nnodes * sizeof(double));
+    u1 = (double *)malloc(3 * fem.nnodes * sizeof(double));
+    memcpy(u0, fem.u, 3 * fem.nnodes * sizeof(double));
+    so.ftol = 1e-10; so.max_steps = 100000;
+    lce_fem_static_create(&A, &fem, &sp);
+    steps0 = fem.steps;
+    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &A, &st, &ev) == LCE_OK);
+    CHECK(ev == fem.steps - steps0 && ev == A.evals && ev >= A.iter + 1);
+    memcpy(u1, fem.u, 3 * fem.nnodes * sizeof(double));
+    /* interrupted run */
+    memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+    lce_fem_static_reset(&A);
+    so.max_steps = 25;
+    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &A, &st, &ev1) == LCE_ERR_NOCONV);
+    n = lce_fem_static_pack_size(&A, 1);
+    buf = (double *)malloc(n * sizeof(double));
+    lce_fem_static_pack(&A, 1, buf);
+    lce_fem_static_create(&B, &fem, &sp);
+    CHECK(lce_fem_static_unpack(&B, buf, n) == LCE_OK);
+    CHECK(lce_fem_static_unpack(&B, buf, n - 1) == LCE_ERR_FORMAT);
+    so.max_steps = 100000;
+    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &B, &st, &ev2) == LCE_OK);
+    CHECK(ev1 + ev2 == ev && B.evals == ev);
+    CHECK(memcmp(u1, fem.u, 3 * fem.nnodes * sizeof(double)) == 0);
+    free(buf); free(u0); free(u1);
+    lce_fem_static_free(&A); lce_fem_static_free(&B);
+    lce_fem_free(&fem);
+}
+
+int main(void)
+{
+    test_fft();
+    test_quadratic();
+    test_energy_decrease();
+    test_patch();
+    test_inverted_trial();
+    test_forces_only();
+    test_threads();
+    test_resume_and_count();
+    return TEST_REPORT();
+}
