@@ -1,4 +1,4 @@
-/* lce.h - v0.1.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.2.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -14,25 +14,31 @@
      Everywhere else just #include "lce.h". Link with -lm. Compile with -fopenmp to run the
      finite-element assembly and the table builder in parallel (optional).
 
-   TABLE OF CONTENTS (sections appear in this order, declarations first, then implementation)
-     1. Config, results, random numbers  lce_result_string, lce_rng_seed/u64/uniform/normal/split
+   TABLE OF CONTENTS (sections in this order, declarations first, then implementation; each
+   routine's contract sits at its declaration, its method and tolerances at its implementation)
+     1. Config, results, utilities       lce_result_string, lce_rng_seed/u64/uniform/normal/split,
+                                         lce_wall_seconds, lce_fnv1a
      2. 3x3 algebra                      lce_m3_mul/mul_tn/mul_nt/det/inv/cof/outer/rot_axis/spont, lce_v3_dot ...
-     3. Symmetric eigen-solver           lce_eig3_sym (robust), lce_eig3_sym_fast, lce_svd3, lce_polar
+     3. Eigen-solvers                    lce_eig3_sym (robust), lce_eig3_sym_fast, lce_svd3, lce_polar;
+                                         (private) complex Schur form and LU of the stability pencil
      4. Energies and stresses            lce_material_t, lce_law_energy, lce_law_pk1, lce_law_cauchy,
                                          lce_nh_eval, lce_nh_spont_eval, lce_ideal_eval, lce_ni_eval
      5. Optimisers                       lce_cg_minimize (PR+ CG, strong Wolfe, box bounds),
                                          lce_sa_minimize (seeded annealing), lce_newton_polish
      6. Laminates                        lce_lam1_energy, lce_lam2_energy (analytic gradients),
-                                         lce_lam_dirs, lce_lam2_variants, lce_lam2_order
-     7. Invariants and tables            lce_inv_decompose, lce_tab_build/load/save/merge,
-                                         lce_tab_eval (interpolated), lce_tab_exact (re-minimised),
-                                         lce_tab_material (plugs W_R1/W_R2 into section 4)
-     8. Finite elements                  lce_fem_create, lce_fem_forces, lce_fem_relax (damped
-                                         dynamics or FIRE), lce_fem_height, lce_fem_pattern,
-                                         lce_fem_write_vtk, lce_fem_save/load, lce_fem_scene_*
+                                         lce_lam_dirs, lce_lam2_variants, lce_lam2_order; the minimisers
+     7. Invariants and tables            7.1 lce_inv_decompose; 7.2-7.3 lce_tab_eval (interpolated),
+                                         lce_tab_exact (re-minimised), lce_tab_material; 7.4
+                                         lce_tab_build/merge; 7.5 lce_tab_save/load; 7.6 the smooth,
+                                         variational evaluator lce_tab_smooth_fit/eval/material
+     8. Finite elements                  8.1 lce_fem_create; 8.2 lce_fem_forces; 8.3 lce_fem_relax
+                                         (damped dynamics, FIRE, static: lce_fem_minimize); 8.4
+                                         lce_fem_height, lce_fem_pattern; 8.5 lce_fem_write_vtk,
+                                         lce_fem_save/load
      9. Linear stability                 lce_stab_base_state, lce_stab_moduli, lce_stab_relaxed_moduli,
                                          lce_stab_eval, lce_stab_impedance, lce_stab_sweep, lce_stab_find
-    10. Output                           lce_svg_plot_write, lce_png_write_rgb, lce_png_write_field
+    10. Output                           lce_svg_plot_write, lce_png_write_rgb, lce_png_write_map,
+                                         lce_png_write_field, lce_colormap
 
    COMPILE-TIME OPTIONS
      #define LCE_STATIC          make every function static (private to one translation unit)
@@ -43,7 +49,13 @@
 
    CONVENTIONS OF THE API
      Reals are double. A 3x3 tensor is double[9], row-major: A[3*i+j] = A_ij. Vectors double[3].
-     The output argument comes first; inputs are const; every kernel allows out to alias inputs.
+     Argument order: the algebra kernels (lce_m3_*, lce_v3_*) and routines whose one job is to fill
+     a result (lce_*_create/load, lce_stab_*, lce_fem_pattern, lce_law_cauchy) take the output
+     first; evaluations on a subject (a material, table, mesh, matrix) take the subject first, then
+     its inputs, then the outputs (lce_law_pk1(m, F, &W, P, n), lce_fem_forces(fem, m, u, f, &E));
+     save takes the object then the path, file writers the path first. Inputs are const; kernels
+     allow out to alias inputs. Objects live from lce_X_create to lce_X_free; options structs
+     come from lce_X_options_default(); error buffers are (char *err, size_t errsize).
      Deformation gradient F (the paper writes Lambda), PK1 stress P_ij = dW/dF_ij, Cauchy stress
      sigma = J^-1 P F^T. (a (x) b)_ij = a_i b_j. Functions that can fail return lce_result
      (LCE_OK = 0); the library never prints and never exits.
@@ -63,14 +75,19 @@
        an eigenvalue crossing the energy has a kink, the stress returned is the one-sided limit for
        the eigenvector the solver picked (finite, never NaN).
      - Tables (section 7): the L1 coordinate is t = log(L1 L3^2) / (1.5 log L3) in [0, 1] (the
-       admissible L1 lies in [L3^-2, L3^-1/2]); cubic (default) or linear tensor interpolation;
-       outside the table (L3 > l3_max, or det F != 1 beyond 1e-6 for the isochoric evaluator) the
-       default policy re-minimises exactly, counted by lce_tab_out_of_range. The table stress is
-       the volume average of the variants' stresses (SI "Computation of the stress"): use it, not
-       finite differences of the interpolated energy (one order less accurate near equal stretches).
+       admissible L1 lies in [L3^-2, L3^-1/2]). Evaluation: LCE_TAB_SMOOTH when a fitted spline
+       sits beside the table (a C1 spline of W over smooth invariants of the isochoric C with n0,
+       no eigen-solve; its stress is exactly dW/dF, continuous everywhere; out of range its C1
+       continuation, counted), else cubic (stress interpolated separately from the variants'
+       volume-average stress, not the derivative of the energy) or linear; outside a table's
+       range the cubic and linear routes re-minimise exactly by default, counted by
+       lce_tab_out_of_range.
      - Explicit time step (section 8): dt = c h sqrt(rho / (B + 4 mu_eff / 3)), h the smallest
        mesh spacing, mu_eff = mu max(lambda_s, lambda_s^-2) the stiffest shear modulus of the
        laws here, c = 0.5 by default (the undamped integrator is stable to c = 1.0 on this mesh).
+     - Static solver (section 8.3b): L-BFGS on the energy, preconditioned by the homogeneous
+       slab's linearised stiffness (FFT in x, y, banded Cholesky in z); an inverted trial is a
+       rejected step; converged on the same force residual as the dynamics.
      - Stability (section 9): moduli by central differences of the stress (step h, error ~h^2);
        stability from the surface impedance built on an orthonormal basis of the decaying
        invariant subspace (no eigenvectors, so repeated roots are safe). Moduli below 1e-10 count
@@ -78,9 +95,12 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.2.0  lce.h is the only source; API block of short contracts; smooth variational relaxed
+            law (7.6); static solver (8.3b); compressed, annotated PNG; atomic writers;
+            little-endian files; the scene moves to the lce-fem driver (see README changelog).
      0.1.0  first release: core, relaxation tables, finite elements, stability.
 */
-/* Feature macros, before any system header: Under strict -std=c99 glibc and the BSDs hide POSIX (clock_gettime, stat) unless a feature macro is
+/* Feature macros, before any system header. Under strict -std=c99 glibc and the BSDs hide POSIX (clock_gettime, stat) unless a feature macro is
    set before the first system header; in GNU/default modes they are visible already, and defining
    _POSIX_C_SOURCE there would hide extensions the user's own code may rely on (M_PI), so the macro is
    set only under __STRICT_ANSI__ and only in the translation unit that compiles the implementation.
@@ -94,9 +114,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 1
+#define LCE_VERSION_MINOR 2
 #define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.1.0"
+#define LCE_VERSION_STRING "0.2.0"
 
 #include <stddef.h>
 #include <stdint.h>
