@@ -5330,6 +5330,204 @@ LCEDEF lce_result lce_tab_smooth_samples(double *out, long n, const lce_table_t 
     return LCE_OK;
 }
 
+/* the fit's data: the table's nodes (the L3 = 1 slice, all the identity, once), then the given
+   or freshly generated exact samples (those that failed are HUGE_VAL and skipped) */
+static lce_result lce__tsm_collect(lce__tsm_fit *Fi, const lce_table_t *t, const lce_tab_info_t *in,
+                                   lce_tab_smooth_options_t *o)
+{
+    double x0n[3] = {1, 0, 0};
+    long i;
+    Fi->sm = (lce__tsm_sample *)LCE_MALLOC(sizeof(lce__tsm_sample) *
+                                           (size_t)(in->points + (o->samples ? o->nsamples : (long)o->extra + o->extra_angles)));
+    if (!Fi->sm) return LCE_ERR_NOMEM;
+    /* table nodes; the L3 = 1 slice (all the identity) once */
+    for (i = 0; i < in->points; i++) {
+        lce_tab_point_t pt;
+        double v[4], Lt[9];
+        lce_tab_point_coords(t, i, v, Lt);
+        if ((i / in->n[0]) % in->n[1] == 0 && i != 0) continue;
+        lce_tab_get_point(t, i, &pt);
+        lce__tsm_add_sample(Fi, x0n, Lt, pt.W, pt.P);
+    }
+    /* extra exact samples near I */
+    if (!(o->extra_l3 > 1)) o->extra_l3 = in->l3_max;
+    if (o->samples) {
+        long e;
+        for (e = 0; e < o->nsamples; e++)
+            if (o->samples[19 * e + 9] < HUGE_VAL) lce__tsm_add_sample(Fi, x0n, o->samples + 19 * e, o->samples[19 * e + 9], o->samples + 19 * e + 10);
+    } else if (o->extra + o->extra_angles > 0) {
+        long ne = (long)o->extra + o->extra_angles, e;
+        double *eF = (double *)LCE_MALLOC(sizeof(double) * 19 * (size_t)ne);
+        if (!eF) { LCE_FREE(Fi->sm); Fi->sm = NULL; return LCE_ERR_NOMEM; }
+        lce_tab_smooth_samples(eF, o->extra, t, o->seed, o->extra_l3, 0, o->threads);
+        lce_tab_smooth_samples(eF + 19 * (long)o->extra, o->extra_angles, t, o->seed + 1, o->extra_l3, 1, o->threads);
+        for (e = 0; e < ne; e++)
+            if (eF[19 * e + 9] < HUGE_VAL) lce__tsm_add_sample(Fi, x0n, eF + 19 * e, eF[19 * e + 9], eF + 19 * e + 10);
+        LCE_FREE(eF);
+    }
+    return LCE_OK;
+}
+
+/* the column scaling dg_j = 1 / |A e_j|: |A e_j|^2 is the diagonal of A^T A, summed over the
+   samples' value and gradient rows, plus the regulariser's (6 (reg1 + 3 reg) / 4) */
+static void lce__tsm_colscale(lce__tsm_fit *Fi, double *dg)
+{
+    const lce_tab_smooth_t *s = Fi->s;
+    int K = s->K;
+    long k;
+    memset(dg, 0, sizeof(double) * (size_t)Fi->nc);
+    for (k = 0; k < Fi->ns; k++) {
+        const lce__tsm_sample *p = &Fi->sm[k];
+        int j0, j1, j2, j3, c;
+        for (j3 = 0; j3 < K; j3++)
+            for (j2 = 0; j2 < K; j2++)
+                for (j1 = 0; j1 < K; j1++)
+                    for (j0 = 0; j0 < K; j0++) {
+                        long id = lce__tsm_base(s, p->i, j0, j1, j2, j3);
+                        double b = p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3];
+                        double db[4], e2 = 0;
+                        db[0] = p->dw[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3];
+                        db[1] = p->w[0][j0] * p->dw[1][j1] * p->w[2][j2] * p->w[3][j3];
+                        db[2] = p->w[0][j0] * p->w[1][j1] * p->dw[2][j2] * p->w[3][j3];
+                        db[3] = p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->dw[3][j3];
+                        for (c = 0; c < 9; c++) {
+                            double z = db[0] * p->dx[c] + db[1] * p->dx[9 + c] + db[2] * p->dx[18 + c] + db[3] * p->dx[27 + c];
+                            e2 += z * z;
+                        }
+                        dg[id] += p->wv * p->wv * (b * b + Fi->g * Fi->g * e2);
+                    }
+    }
+    for (k = 0; k < Fi->nc; k++) dg[k] = 1.0 / sqrt(dg[k] + 6 * (Fi->reg[0] + 3 * Fi->reg[1]) / 4);
+    Fi->dsc = dg;
+}
+
+/* start: the quasi-interpolant c_j = sum_i B_j(x_i) W_i / sum_i B_j(x_i) (coefficients no
+   sample touches: the mean of their filled axis neighbours, sweep by sweep), so that CGLS
+   only has to correct it (it is slow on the smooth error components); x = D^-1 c.
+   num, den: nc doubles of work */
+static void lce__tsm_start(const lce__tsm_fit *Fi, double *x, double *num, double *den)
+{
+    const lce_tab_smooth_t *s = Fi->s;
+    int K = s->K, a, pass;
+    long st4[4], left = 1, k;
+    memset(num, 0, sizeof(double) * (size_t)Fi->nc);
+    memset(den, 0, sizeof(double) * (size_t)Fi->nc);
+    for (k = 0; k < Fi->ns; k++) {
+        const lce__tsm_sample *p = &Fi->sm[k];
+        int j0, j1, j2, j3;
+        for (j3 = 0; j3 < K; j3++)
+            for (j2 = 0; j2 < K; j2++)
+                for (j1 = 0; j1 < K; j1++)
+                    for (j0 = 0; j0 < K; j0++) {
+                        long id = lce__tsm_base(s, p->i, j0, j1, j2, j3);
+                        double b = p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3];
+                        if (b <= 0) continue;
+                        num[id] += b * p->Wt; den[id] += b;
+                    }
+    }
+    for (k = 0; k < Fi->nc; k++) x[k] = den[k] > 1e-3 ? num[k] / den[k] : HUGE_VAL;
+    st4[0] = 1; st4[1] = s->N[0]; st4[2] = st4[1] * s->N[1]; st4[3] = st4[2] * s->N[2];
+    for (pass = 0; pass < 1000 && left; pass++) {
+        left = 0;
+        memcpy(num, x, sizeof(double) * (size_t)Fi->nc);
+        for (k = 0; k < Fi->nc; k++) {
+            double sum = 0;
+            int cnt = 0;
+            if (num[k] < HUGE_VAL) continue;
+            for (a = 0; a < 4; a++) {
+                long ia = (k / st4[a]) % s->N[a];
+                if (ia > 0 && num[k - st4[a]] < HUGE_VAL) { sum += num[k - st4[a]]; cnt++; }
+                if (ia < s->N[a] - 1 && num[k + st4[a]] < HUGE_VAL) { sum += num[k + st4[a]]; cnt++; }
+            }
+            if (cnt) x[k] = sum / cnt; else left++;
+        }
+    }
+    for (k = 0; k < Fi->nc; k++) x[k] = x[k] < HUGE_VAL ? x[k] / Fi->dsc[k] : 0.0; /* y = D^-1 c */
+}
+
+/* CGLS on min |A D y - b| from y = x (res: nrow, qv: nrow, sv, pv: nc of work), at most
+   o->max_iter iterations or |A^T r|^2 <= 1e-28 of its start; *it_out: the iterations run.
+   LCE_ERR_INTERRUPTED when the progress callback asks */
+static lce_result lce__tsm_cgls(const lce__tsm_fit *Fi, const lce_tab_smooth_options_t *o, double *x, double *res,
+                                double *qv, double *sv, double *pv, long nrow, int *it_out)
+{
+    double gam, gam0;
+    long k;
+    int it;
+    memset(res, 0, sizeof(double) * (size_t)nrow);
+    for (k = 0; k < Fi->ns; k++) {
+        int c;
+        res[10 * k] = Fi->sm[k].wv * Fi->sm[k].Wt;
+        for (c = 0; c < 9; c++) res[10 * k + 1 + c] = Fi->g * Fi->sm[k].wv * Fi->sm[k].Pt[c];
+    }
+    lce__tsm_apply(Fi, x, qv);
+    for (k = 0; k < nrow; k++) res[k] -= qv[k];
+    lce__tsm_adjoint(Fi, res, sv);
+    memcpy(pv, sv, sizeof(double) * (size_t)Fi->nc);
+    gam = 0;
+    for (k = 0; k < Fi->nc; k++) gam += sv[k] * sv[k];
+    gam0 = gam;
+    for (it = 0; it < o->max_iter && gam > 1e-28 * gam0; it++) {
+        double qq = 0, al, gn = 0;
+        lce__tsm_apply(Fi, pv, qv);
+        for (k = 0; k < nrow; k++) qq += qv[k] * qv[k];
+        if (!(qq > 0)) break;
+        al = gam / qq;
+        for (k = 0; k < Fi->nc; k++) x[k] += al * pv[k];
+        for (k = 0; k < nrow; k++) res[k] -= al * qv[k];
+        lce__tsm_adjoint(Fi, res, sv);
+        for (k = 0; k < Fi->nc; k++) gn += sv[k] * sv[k];
+        for (k = 0; k < Fi->nc; k++) pv[k] = sv[k] + gn / gam * pv[k];
+        gam = gn;
+        if (o->progress && o->progress(o->user, 2, it + 1, o->max_iter)) return LCE_ERR_INTERRUPTED;
+    }
+    *it_out = it;
+    return LCE_OK;
+}
+
+/* the fit's residuals at the samples (coefficients x): rms and largest weighted energy error,
+   rms stress error relative to |P| (+ 1e-3) */
+static void lce__tsm_fit_stats(const lce__tsm_fit *Fi, const double *x, lce_tab_smooth_stats_t *st)
+{
+    const lce_tab_smooth_t *s = Fi->s;
+    double sw = 0, mw = 0, sp = 0;
+    int K = s->K;
+    long k;
+    memset(st, 0, sizeof *st);
+    for (k = 0; k < Fi->ns; k++) {
+        const lce__tsm_sample *p = &Fi->sm[k];
+        double gg[4], f, e, dp = 0, np = 0, Pf[9];
+        int c;
+        /* reconstruct f from the stencil */
+        {
+            double V = 0, G[4] = {0, 0, 0, 0};
+            int j0, j1, j2, j3;
+            for (j3 = 0; j3 < K; j3++)
+                for (j2 = 0; j2 < K; j2++)
+                    for (j1 = 0; j1 < K; j1++)
+                        for (j0 = 0; j0 < K; j0++) {
+                            double cx = x[lce__tsm_base(s, p->i, j0, j1, j2, j3)];
+                            V += p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3] * cx;
+                            G[0] += p->dw[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3] * cx;
+                            G[1] += p->w[0][j0] * p->dw[1][j1] * p->w[2][j2] * p->w[3][j3] * cx;
+                            G[2] += p->w[0][j0] * p->w[1][j1] * p->dw[2][j2] * p->w[3][j3] * cx;
+                            G[3] += p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->dw[3][j3] * cx;
+                        }
+            f = V; memcpy(gg, G, sizeof G);
+        }
+        e = fabs(f - p->Wt) * p->wv;
+        sw += e * e; if (e > mw) mw = e;
+        for (c = 0; c < 9; c++) {
+            Pf[c] = gg[0] * p->dx[c] + gg[1] * p->dx[9 + c] + gg[2] * p->dx[18 + c] + gg[3] * p->dx[27 + c];
+            dp += (Pf[c] - p->Pt[c]) * (Pf[c] - p->Pt[c]);
+            np += p->Pt[c] * p->Pt[c];
+        }
+        sp += dp / (np + 1e-3);
+    }
+    st->samples = Fi->ns; st->coefficients = Fi->nc;
+    st->rms_W = sqrt(sw / Fi->ns); st->max_W = mw; st->rms_P = sqrt(sp / Fi->ns);
+}
+
 LCEDEF lce_result lce_tab_smooth_fit(lce_tab_smooth_t **out, const lce_table_t *t,
                                      const lce_tab_smooth_options_t *opt, lce_tab_smooth_stats_t *st)
 {
@@ -5339,9 +5537,8 @@ LCEDEF lce_result lce_tab_smooth_fit(lce_tab_smooth_t **out, const lce_table_t *
     lce__tsm_fit Fi;
     lce_result r;
     double *D = NULL, *x = NULL, *res = NULL, *sv = NULL, *pv = NULL, *qv = NULL, t0 = lce_wall_seconds();
-    double x0n[3] = {1, 0, 0}, gam, gam0;
-    long i, nrow, k;
-    int it = 0, K;
+    long nrow;
+    int it = 0;
     if (!out || !t) return LCE_ERR_ARGS;
 #ifdef _OPENMP
     if (o.threads > 0) omp_set_num_threads(o.threads);
@@ -5350,7 +5547,6 @@ LCEDEF lce_result lce_tab_smooth_fit(lce_tab_smooth_t **out, const lce_table_t *
     if (!in.complete || o.extra < 0 || o.extra_angles < 0 || o.nsamples < 0 || !(o.delta > 0) || o.max_iter < 0) return LCE_ERR_ARGS;
     r = lce__tsm_alloc(&s, o.n, o.degree);
     if (r != LCE_OK) return r;
-    K = s->K;
     s->order = in.order; s->mu = in.mu; s->ls = in.lambda_s; s->alpha = in.alpha; s->l3max = in.l3_max;
     s->delta = o.delta;
     s->xmap = o.xmap ? 1 : 0;
@@ -5361,178 +5557,26 @@ LCEDEF lce_result lce_tab_smooth_fit(lce_tab_smooth_t **out, const lce_table_t *
     Fi.g = o.grad_weight;
     Fi.reg[0] = o.reg1 >= 0 ? o.reg1 : o.reg;
     Fi.reg[1] = Fi.reg[2] = Fi.reg[3] = o.reg;
-    Fi.sm = (lce__tsm_sample *)LCE_MALLOC(sizeof(lce__tsm_sample) *
-                                          (size_t)(in.points + (o.samples ? o.nsamples : (long)o.extra + o.extra_angles)));
-    if (!Fi.sm) { lce_tab_smooth_free(s); return LCE_ERR_NOMEM; }
-    /* table nodes; the L3 = 1 slice (all the identity) once */
-    for (i = 0; i < in.points; i++) {
-        lce_tab_point_t pt;
-        double v[4], Lt[9];
-        lce_tab_point_coords(t, i, v, Lt);
-        if ((i / in.n[0]) % in.n[1] == 0 && i != 0) continue;
-        lce_tab_get_point(t, i, &pt);
-        lce__tsm_add_sample(&Fi, x0n, Lt, pt.W, pt.P);
-    }
-    /* extra exact samples near I */
-    if (!(o.extra_l3 > 1)) o.extra_l3 = in.l3_max;
-    if (o.samples) {
-        long e;
-        for (e = 0; e < o.nsamples; e++)
-            if (o.samples[19 * e + 9] < HUGE_VAL) lce__tsm_add_sample(&Fi, x0n, o.samples + 19 * e, o.samples[19 * e + 9], o.samples + 19 * e + 10);
-    } else if (o.extra + o.extra_angles > 0) {
-        long ne = (long)o.extra + o.extra_angles, e;
-        double *eF = (double *)LCE_MALLOC(sizeof(double) * 19 * (size_t)ne);
-        if (!eF) { LCE_FREE(Fi.sm); lce_tab_smooth_free(s); return LCE_ERR_NOMEM; }
-        lce_tab_smooth_samples(eF, o.extra, t, o.seed, o.extra_l3, 0, o.threads);
-        lce_tab_smooth_samples(eF + 19 * (long)o.extra, o.extra_angles, t, o.seed + 1, o.extra_l3, 1, o.threads);
-        for (e = 0; e < ne; e++)
-            if (eF[19 * e + 9] < HUGE_VAL) lce__tsm_add_sample(&Fi, x0n, eF + 19 * e, eF[19 * e + 9], eF + 19 * e + 10);
-        LCE_FREE(eF);
-    }
+    r = lce__tsm_collect(&Fi, t, &in, &o);
+    if (r != LCE_OK) { lce_tab_smooth_free(s); return r; }
     if (o.progress && o.progress(o.user, 1, Fi.ns, Fi.ns)) { LCE_FREE(Fi.sm); lce_tab_smooth_free(s); return LCE_ERR_INTERRUPTED; }
     nrow = 10 * Fi.ns + 4 * Fi.nc;
     D = (double *)LCE_MALLOC(sizeof(double) * (size_t)Fi.nc * (3 + LCE__TSM_CHUNKS));
     res = (double *)LCE_MALLOC(sizeof(double) * (size_t)nrow * 2);
     if (!D || !res) { LCE_FREE(D); LCE_FREE(res); LCE_FREE(Fi.sm); lce_tab_smooth_free(s); return LCE_ERR_NOMEM; }
     x = s->c; sv = D + Fi.nc; pv = D + 2 * Fi.nc; qv = res + nrow; Fi.buf = D + 3 * Fi.nc;
-    /* column norms: |A e_j|, by rows of ones is not exact; use the diagonal of A^T A */
-    {
-        double *dg = D;
-        memset(dg, 0, sizeof(double) * (size_t)Fi.nc);
-        for (k = 0; k < Fi.ns; k++) {
-            const lce__tsm_sample *p = &Fi.sm[k];
-            int j0, j1, j2, j3, c;
-            for (j3 = 0; j3 < K; j3++)
-                for (j2 = 0; j2 < K; j2++)
-                    for (j1 = 0; j1 < K; j1++)
-                        for (j0 = 0; j0 < K; j0++) {
-                            long id = lce__tsm_base(s, p->i, j0, j1, j2, j3);
-                            double b = p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3];
-                            double db[4], e2 = 0;
-                            db[0] = p->dw[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3];
-                            db[1] = p->w[0][j0] * p->dw[1][j1] * p->w[2][j2] * p->w[3][j3];
-                            db[2] = p->w[0][j0] * p->w[1][j1] * p->dw[2][j2] * p->w[3][j3];
-                            db[3] = p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->dw[3][j3];
-                            for (c = 0; c < 9; c++) {
-                                double z = db[0] * p->dx[c] + db[1] * p->dx[9 + c] + db[2] * p->dx[18 + c] + db[3] * p->dx[27 + c];
-                                e2 += z * z;
-                            }
-                            dg[id] += p->wv * p->wv * (b * b + Fi.g * Fi.g * e2);
-                        }
-        }
-        for (k = 0; k < Fi.nc; k++) dg[k] = 1.0 / sqrt(dg[k] + 6 * (Fi.reg[0] + 3 * Fi.reg[1]) / 4);
-        Fi.dsc = dg;
-    }
-    /* start: the quasi-interpolant c_j = sum_i B_j(x_i) W_i / sum_i B_j(x_i) (coefficients no
-       sample touches: the mean of their filled axis neighbours, sweep by sweep), so that CGLS
-       only has to correct it (it is slow on the smooth error components) */
-    {
-        double *num = sv, *den = pv;
-        long st4[4], left = 1;
-        int a, pass;
-        memset(num, 0, sizeof(double) * (size_t)Fi.nc);
-        memset(den, 0, sizeof(double) * (size_t)Fi.nc);
-        for (k = 0; k < Fi.ns; k++) {
-            const lce__tsm_sample *p = &Fi.sm[k];
-            int j0, j1, j2, j3;
-            for (j3 = 0; j3 < K; j3++)
-                for (j2 = 0; j2 < K; j2++)
-                    for (j1 = 0; j1 < K; j1++)
-                        for (j0 = 0; j0 < K; j0++) {
-                            long id = lce__tsm_base(s, p->i, j0, j1, j2, j3);
-                            double b = p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3];
-                            if (b <= 0) continue;
-                            num[id] += b * p->Wt; den[id] += b;
-                        }
-        }
-        for (k = 0; k < Fi.nc; k++) x[k] = den[k] > 1e-3 ? num[k] / den[k] : HUGE_VAL;
-        st4[0] = 1; st4[1] = s->N[0]; st4[2] = st4[1] * s->N[1]; st4[3] = st4[2] * s->N[2];
-        for (pass = 0; pass < 1000 && left; pass++) {
-            left = 0;
-            memcpy(num, x, sizeof(double) * (size_t)Fi.nc);
-            for (k = 0; k < Fi.nc; k++) {
-                double sum = 0;
-                int cnt = 0;
-                if (num[k] < HUGE_VAL) continue;
-                for (a = 0; a < 4; a++) {
-                    long ia = (k / st4[a]) % s->N[a];
-                    if (ia > 0 && num[k - st4[a]] < HUGE_VAL) { sum += num[k - st4[a]]; cnt++; }
-                    if (ia < s->N[a] - 1 && num[k + st4[a]] < HUGE_VAL) { sum += num[k + st4[a]]; cnt++; }
-                }
-                if (cnt) x[k] = sum / cnt; else left++;
-            }
-        }
-        for (k = 0; k < Fi.nc; k++) x[k] = x[k] < HUGE_VAL ? x[k] / Fi.dsc[k] : 0.0; /* y = D^-1 c */
-    }
+    lce__tsm_colscale(&Fi, D);
+    lce__tsm_start(&Fi, x, sv, pv);
     /* CGLS on min |A D y - b|, c = D y */
-    memset(res, 0, sizeof(double) * (size_t)nrow);
-    for (k = 0; k < Fi.ns; k++) {
-        int c;
-        res[10 * k] = Fi.sm[k].wv * Fi.sm[k].Wt;
-        for (c = 0; c < 9; c++) res[10 * k + 1 + c] = Fi.g * Fi.sm[k].wv * Fi.sm[k].Pt[c];
+    r = lce__tsm_cgls(&Fi, &o, x, res, qv, sv, pv, nrow, &it);
+    if (r != LCE_OK) { LCE_FREE(D); LCE_FREE(res); LCE_FREE(Fi.sm); lce_tab_smooth_free(s); return r; }
+    {
+        long k;
+        for (k = 0; k < Fi.nc; k++) x[k] *= Fi.dsc[k];
     }
-    lce__tsm_apply(&Fi, x, qv);
-    for (k = 0; k < nrow; k++) res[k] -= qv[k];
-    lce__tsm_adjoint(&Fi, res, sv);
-    memcpy(pv, sv, sizeof(double) * (size_t)Fi.nc);
-    gam = 0;
-    for (k = 0; k < Fi.nc; k++) gam += sv[k] * sv[k];
-    gam0 = gam;
-    for (it = 0; it < o.max_iter && gam > 1e-28 * gam0; it++) {
-        double qq = 0, al, gn = 0;
-        lce__tsm_apply(&Fi, pv, qv);
-        for (k = 0; k < nrow; k++) qq += qv[k] * qv[k];
-        if (!(qq > 0)) break;
-        al = gam / qq;
-        for (k = 0; k < Fi.nc; k++) x[k] += al * pv[k];
-        for (k = 0; k < nrow; k++) res[k] -= al * qv[k];
-        lce__tsm_adjoint(&Fi, res, sv);
-        for (k = 0; k < Fi.nc; k++) gn += sv[k] * sv[k];
-        for (k = 0; k < Fi.nc; k++) pv[k] = sv[k] + gn / gam * pv[k];
-        gam = gn;
-        if (o.progress && o.progress(o.user, 2, it + 1, o.max_iter)) {
-            LCE_FREE(D); LCE_FREE(res); LCE_FREE(Fi.sm); lce_tab_smooth_free(s);
-            return LCE_ERR_INTERRUPTED;
-        }
-    }
-    for (k = 0; k < Fi.nc; k++) x[k] *= Fi.dsc[k];
     if (st) {
-        double sw = 0, mw = 0, sp = 0;
-        memset(st, 0, sizeof *st);
-        for (k = 0; k < Fi.ns; k++) {
-            const lce__tsm_sample *p = &Fi.sm[k];
-            double xx[4], gg[4], f, e, dp = 0, np = 0, Pf[9];
-            int a, c;
-            for (a = 0; a < 4; a++) xx[a] = s->lo[a] + (p->i[a] + 0.0) * s->h[a]; /* unused */
-            (void)xx;
-            /* reconstruct f from the stencil */
-            {
-                double V = 0, G[4] = {0, 0, 0, 0};
-                int j0, j1, j2, j3;
-                for (j3 = 0; j3 < K; j3++)
-                    for (j2 = 0; j2 < K; j2++)
-                        for (j1 = 0; j1 < K; j1++)
-                            for (j0 = 0; j0 < K; j0++) {
-                                double cx = x[lce__tsm_base(s, p->i, j0, j1, j2, j3)];
-                                V += p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3] * cx;
-                                G[0] += p->dw[0][j0] * p->w[1][j1] * p->w[2][j2] * p->w[3][j3] * cx;
-                                G[1] += p->w[0][j0] * p->dw[1][j1] * p->w[2][j2] * p->w[3][j3] * cx;
-                                G[2] += p->w[0][j0] * p->w[1][j1] * p->dw[2][j2] * p->w[3][j3] * cx;
-                                G[3] += p->w[0][j0] * p->w[1][j1] * p->w[2][j2] * p->dw[3][j3] * cx;
-                            }
-                f = V; memcpy(gg, G, sizeof G);
-            }
-            e = fabs(f - p->Wt) * p->wv;
-            sw += e * e; if (e > mw) mw = e;
-            for (c = 0; c < 9; c++) {
-                Pf[c] = gg[0] * p->dx[c] + gg[1] * p->dx[9 + c] + gg[2] * p->dx[18 + c] + gg[3] * p->dx[27 + c];
-                dp += (Pf[c] - p->Pt[c]) * (Pf[c] - p->Pt[c]);
-                np += p->Pt[c] * p->Pt[c];
-            }
-            sp += dp / (np + 1e-3);
-        }
-        st->samples = Fi.ns; st->coefficients = Fi.nc; st->iterations = it;
-        st->rms_W = sqrt(sw / Fi.ns); st->max_W = mw; st->rms_P = sqrt(sp / Fi.ns);
+        lce__tsm_fit_stats(&Fi, x, st);
+        st->iterations = it;
         st->seconds = lce_wall_seconds() - t0;
     }
     LCE_FREE(D); LCE_FREE(res); LCE_FREE(Fi.sm);
@@ -7786,6 +7830,254 @@ static double lce__fst_fres(const double *g, long n3, double scale)
     return lce__fst_maxnode(g, n3) / scale;
 }
 
+/* one FIRE 2.0 step (v is st->d, f = -g; one evaluation, two when the trial is rejected);
+   on success *dt_out is the step's dt */
+static lce_result lce__fst_fire_step(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m,
+                                     const lce_fem_solve_options_t *o, const lce_fem_static_options_t *so,
+                                     double *dt_out)
+{
+    long n3 = st->n3, i;
+    double *u = fem->u, *g = st->g, *v = st->d, *xt = st->xt, *gt = st->gt;
+    double dt0 = lce_fem_dt_stable(fem, m, o->rho, 1.0), dt, P = 0, vn, fn, mix;
+    lce_result rf;
+    P = -lce__fst_dot(g, v, n3);
+    if (P > 0) {
+        st->fire_npos++;
+        if (st->fire_npos > 20) {
+            st->fire_dt *= 1.1; if (st->fire_dt > so->fire_dtmax) st->fire_dt = so->fire_dtmax;
+            st->fire_alpha *= 0.99;
+        }
+    } else if (st->iter > 0) {
+        st->fire_npos = 0;
+        st->fire_dt *= 0.5; if (st->fire_dt < 0.02) st->fire_dt = 0.02;
+        st->fire_alpha = 0.25;
+        for (i = 0; i < n3; i++) u[i] -= 0.5 * st->gamma * v[i];  /* gamma: last dt */
+        memset(v, 0, n3 * sizeof(double));
+    }
+    dt = st->fire_dt * dt0;
+    for (i = 0; i < n3; i++) v[i] -= dt * g[i] / (o->rho * fem->mass[i / 3]) * (st->dinv[i] > 0);
+    vn = sqrt(lce__fst_dot(v, v, n3)); fn = sqrt(lce__fst_dot(g, g, n3));
+    mix = fn > 0 ? st->fire_alpha * vn / fn : 0;
+    for (i = 0; i < n3; i++) { v[i] = (1.0 - st->fire_alpha) * v[i] - mix * g[i]; xt[i] = u[i] + dt * v[i]; }
+    rf = lce_fem_forces(fem, m, xt, gt, &st->E);
+    st->evals++; fem->steps++;
+    if (rf != LCE_OK) {
+        /* rejected: stop and shrink */
+        st->rejected++;
+        memset(v, 0, n3 * sizeof(double));
+        st->fire_dt *= 0.5; if (st->fire_dt < 0.02) st->fire_dt = 0.02;
+        st->fire_npos = 0; st->fire_alpha = 0.25;
+        rf = lce_fem_forces(fem, m, u, gt, &st->E);
+        st->evals++; fem->steps++;
+        if (rf != LCE_OK) return rf;
+    } else memcpy(u, xt, n3 * sizeof(double));
+    for (i = 0; i < n3; i++) g[i] = -gt[i];
+    st->gamma = dt;
+    *dt_out = dt;
+    st->iter++;
+    return LCE_OK;
+}
+
+/* truncated Newton: PCG on H d = -g to the relative residual eta (Eisenstat-Walker
+   style: eta = min(0.1, sqrt(fres))), H p = (g(u + e p) - g(u)) / e with the
+   largest nodal |e p| = 3e-8 min(h); stops at negative curvature (then the last
+   iterate, or p itself on the first) */
+static void lce__fst_newton_dir(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m,
+                                double scale, double hmin)
+{
+    long n3 = st->n3, i;
+    double *u = fem->u, *g = st->g, *d = st->d, *xt = st->xt, *gt = st->gt;
+    double *rr = st->S, *z = st->S + n3, *pv = st->S + 2 * n3, *Hp = st->Y, rz, r0, rn, Et = 0;
+    double eta = sqrt(lce__fst_fres(g, n3, scale));
+    lce_result rf;
+    int it;
+    if (eta > 0.1) eta = 0.1;
+    for (i = 0; i < n3; i++) { d[i] = 0; rr[i] = -g[i]; }
+    lce__fst_prec(st, fem, rr, z);
+    memcpy(pv, z, n3 * sizeof(double));
+    rz = lce__fst_dot(rr, z, n3);
+    r0 = sqrt(lce__fst_dot(rr, rr, n3));
+    for (it = 0; it < 500; it++) {
+        double ep = 3e-8 * hmin / lce__fst_maxnode(pv, n3), pHp, al, rzn, be;
+        for (i = 0; i < n3; i++) xt[i] = u[i] + ep * pv[i];
+        rf = lce_fem_forces(fem, m, xt, gt, &Et);
+        st->evals++; fem->steps++;
+        if (rf != LCE_OK) { if (it == 0) memcpy(d, pv, n3 * sizeof(double)); break; }
+        for (i = 0; i < n3; i++) Hp[i] = (-gt[i] - g[i]) / ep;
+        pHp = lce__fst_dot(pv, Hp, n3);
+        if (!(pHp > 0)) { if (it == 0) memcpy(d, pv, n3 * sizeof(double)); break; }
+        al = rz / pHp;
+        for (i = 0; i < n3; i++) { d[i] += al * pv[i]; rr[i] -= al * Hp[i]; }
+        rn = sqrt(lce__fst_dot(rr, rr, n3));
+        if (rn <= eta * r0) break;
+        lce__fst_prec(st, fem, rr, z);
+        rzn = lce__fst_dot(rr, z, n3);
+        be = rzn / rz; rz = rzn;
+        for (i = 0; i < n3; i++) pv[i] = z[i] + be * pv[i];
+    }
+}
+
+/* the search direction d of the L-BFGS, Newton or CG method, *dphi0 = g.d < 0; a direction
+   that is not downhill restarts on the preconditioned steepest descent (LCE_ERR_NOCONV if
+   even that is not) */
+static lce_result lce__fst_search_dir(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m,
+                                      double scale, double hmin, double *dphi0_out)
+{
+    long n3 = st->n3, i;
+    double *g = st->g, *d = st->d, dphi0;
+    if (st->method == LCE_FEM_STATIC_LBFGS) {
+        if (st->npairs == 0) st->gamma = 1.0;
+        lce__fst_direction(st, fem, g, d);
+    } else if (st->method == LCE_FEM_STATIC_NEWTON) {
+        lce__fst_newton_dir(st, fem, m, scale, hmin);
+    } else {
+        /* PR+ with z = D^-1 g: beta = z+.(g+ - g) / z.g, kept in work via gt */
+        double *z = st->xt;
+        lce__fst_prec(st, fem, g, z);
+        if (st->iter == 0 || st->npairs == 0) {
+            for (i = 0; i < n3; i++) d[i] = -z[i];
+        } else {
+            double num = 0, den = st->rho[0], beta;
+            for (i = 0; i < n3; i++) num += z[i] * (g[i] - st->Y[i]);
+            beta = den > 0 ? num / den : 0;
+            if (!(beta > 0)) beta = 0;
+            for (i = 0; i < n3; i++) d[i] = -z[i] + beta * d[i];
+        }
+        st->rho[1 % st->memory] = lce__fst_dot(z, g, n3);
+    }
+    dphi0 = lce__fst_dot(g, d, n3);
+    if (!(dphi0 < 0)) {
+        st->restarts++; st->npairs = 0; st->gamma = 1.0;
+        lce__fst_prec(st, fem, g, st->xt);
+        for (i = 0; i < n3; i++) d[i] = -st->xt[i];
+        dphi0 = lce__fst_dot(g, d, n3);
+        if (!(dphi0 < 0)) return LCE_ERR_NOCONV;
+    }
+    *dphi0_out = dphi0;
+    return LCE_OK;
+}
+
+/* line search along d from u (energy st->E, slope dphi0 < 0): (approximate) strong Wolfe by
+   bracketing with secant/bisection steps, the step capped at so->max_step * hmin per node.
+   On return xt = u + a d, gt its forces and *E_out its energy when *accepted; not accepted:
+   no usable step (restart). An error: the fallback evaluation failed */
+static lce_result lce__fst_line_search(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m,
+                                       const lce_fem_static_options_t *so, double hmin, double dphi0,
+                                       double *a_out, double *E_out, int *accepted_out)
+{
+    long n3 = st->n3, i;
+    double *u = fem->u, *d = st->d, *xt = st->xt, *gt = st->gt;
+    double phi0 = st->E, a, lo = 0, hi = -1, dlo, dhi = 0, amax, Et = 0, dphit = 0;
+    int trial, accepted = 0, contra = 0;
+    lce_result rf;
+    amax = so->max_step * hmin / lce__fst_maxnode(d, n3);
+    a = 1.0;  /* the L-BFGS step; D^-1 g is a Jacobi step, 1 too */
+    if ((st->method == LCE_FEM_STATIC_CG || (st->npairs == 0 && st->method == LCE_FEM_STATIC_LBFGS)) &&
+        st->last_a > 0) a = st->last_a;
+    if (a > amax) a = amax;
+    dlo = dphi0;
+    for (trial = 0; trial < so->max_trials; trial++) {
+        int wolfe, approx, bad;
+        for (i = 0; i < n3; i++) xt[i] = u[i] + a * d[i];
+        rf = lce_fem_forces(fem, m, xt, gt, &Et);
+        st->evals++; fem->steps++;
+        bad = rf != LCE_OK || !(Et - Et == 0);
+        if (bad) {
+            st->rejected++;
+            hi = a; dhi = 1e300;
+            a = 0.5 * (lo + hi);
+            continue;
+        }
+        dphit = -lce__fst_dot(gt, d, n3);  /* gt holds the forces */
+        wolfe = !st->force_mode && Et <= phi0 + 1e-4 * a * dphi0 && dphit >= 0.9 * dphi0;
+        approx = (st->force_mode || Et <= phi0 + so->energy_slack * fabs(phi0)) &&
+                 dphit >= 0.9 * dphi0 && dphit <= -0.8 * dphi0;
+        if (st->method == LCE_FEM_STATIC_CG) {
+            /* CG wants a closer line minimum */
+            wolfe = wolfe && fabs(dphit) <= 0.4 * fabs(dphi0);
+            approx = approx && fabs(dphit) <= 0.4 * fabs(dphi0);
+        }
+        if (wolfe || approx) { accepted = 1; break; }
+        if (!st->force_mode && Et > phi0 + so->energy_slack * fabs(phi0) && dphit < 0) {
+            /* the energy rose while the forces still point downhill */
+            if (trial > 0 && so->energy < 0 && ++contra >= 2) st->force_mode = 1;
+            hi = a; dhi = dphit;
+            a = 0.5 * (lo + hi);
+            continue;
+        }
+        if (dphit > 0 || (!st->force_mode && Et > phi0 + 1e-4 * a * dphi0)) {
+            hi = a; dhi = dphit;
+        } else {
+            lo = a; dlo = dphit;
+        }
+        if (hi < 0) {
+            /* still descending steeply, no upper bound: extrapolate (secant), at most 4x,
+               never beyond the step cap (accepted there: a trust-region step) */
+            double an = dlo < 0 && dlo > dphi0 ? a * dphi0 / (dphi0 - dlo) : 4 * a;
+            if (a >= amax) { accepted = 1; break; }
+            if (an > 4 * a) an = 4 * a;
+            if (an < 1.5 * a) an = 1.5 * a;
+            if (an > amax) an = amax;
+            a = an;
+        } else {
+            double an, w = hi - lo;
+            if (dhi < 1e299 && dhi > dlo) an = lo - dlo * w / (dhi - dlo);
+            else an = 0.5 * (lo + hi);
+            if (an < lo + 0.1 * w) an = lo + 0.1 * w;
+            if (an > hi - 0.1 * w) an = hi - 0.1 * w;
+            a = an;
+        }
+    }
+    if (!accepted && lo > 0) {
+        /* a step that decreased (the energy, or f.d still < 0): take the best bracket end */
+        a = lo;
+        for (i = 0; i < n3; i++) xt[i] = u[i] + a * d[i];
+        rf = lce_fem_forces(fem, m, xt, gt, &Et);
+        st->evals++; fem->steps++;
+        if (rf != LCE_OK) return rf;
+        accepted = 1;
+    }
+    *a_out = a; *E_out = Et; *accepted_out = accepted;
+    return LCE_OK;
+}
+
+/* take the step u = xt, g = -gt; L-BFGS keeps the pair s = a d, y = g+ - g (if sy > 0) and
+   the initial scaling gamma = sy / yDy, CG the old gradient and z.g for beta */
+static void lce__fst_accept(lce_fem_static_t *st, const lce_fem_t *fem, double a)
+{
+    long n3 = st->n3, i;
+    double *u = fem->u, *g = st->g, *d = st->d, *xt = st->xt, *gt = st->gt;
+    double sy, yy, ss, *sv, *yv;
+    long slot = st->head % st->memory;
+    sv = st->S + slot * n3; yv = st->Y + slot * n3;
+    if (st->method == LCE_FEM_STATIC_NEWTON) {
+        for (i = 0; i < n3; i++) { u[i] = xt[i]; g[i] = -gt[i]; }
+    } else if (st->method == LCE_FEM_STATIC_CG) {
+        /* keep the old gradient (Y) and z.g (rho[0]) for beta */
+        memcpy(st->Y, g, n3 * sizeof(double));
+        st->rho[0] = st->rho[1 % st->memory];
+        for (i = 0; i < n3; i++) { u[i] = xt[i]; g[i] = -gt[i]; }
+        st->npairs = 1;
+    } else {
+        for (i = 0; i < n3; i++) {
+            double gn = -gt[i];
+            sv[i] = a * d[i]; yv[i] = gn - g[i];
+            u[i] = xt[i]; g[i] = gn;
+        }
+        sy = lce__fst_dot(sv, yv, n3);
+        if (st->fourier && st->npairs >= 2 && st->iter % 10 != 0) yy = sy / st->gamma;  /* keep gamma */
+        else if (st->fourier) { lce__fst_prec(st, fem, yv, xt); yy = lce__fst_dot(yv, xt, n3); }
+        else yy = lce__fst_dot3(yv, st->dinv, yv, n3);
+        ss = lce__fst_dot(sv, sv, n3);
+        if (sy > 1e-12 * sqrt(ss * lce__fst_dot(yv, yv, n3)) && yy > 0) {
+            st->rho[slot] = 1.0 / sy;
+            st->gamma = sy / yy;
+            st->head = (st->head + 1) % st->memory;
+            if (st->npairs < st->memory) st->npairs++;
+        }
+    }
+}
+
 LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, const lce_fem_solve_options_t *opts,
                                    const lce_fem_static_options_t *sopts, lce_fem_static_t *st_in,
                                    lce_fem_stats_t *stats, long *evals_out)
@@ -7794,7 +8086,7 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
     lce_fem_static_options_t so = sopts ? *sopts : lce_fem_static_options_default();
     lce_fem_static_t tmp, *st = st_in;
     lce_fem_stats_t s;
-    double hbar2, scale, hmin, *u, *g, *d, *xt, *gt;
+    double hbar2, scale, hmin, *u, *g, *gt;
     long n3, i, ev0 = st_in ? st_in->evals : 0, step0 = fem ? fem->steps : 0;
     lce_result r = LCE_OK, rf;
     if (!fem || !m || !fem->u) return LCE_ERR_ARGS;
@@ -7805,7 +8097,7 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
         if (r != LCE_OK) return r;
         st = &tmp;
     } else if (st->n3 != 3 * fem->nnodes) return LCE_ERR_ARGS;
-    n3 = st->n3; u = fem->u; g = st->g; d = st->d; xt = st->xt; gt = st->gt;
+    n3 = st->n3; u = fem->u; g = st->g; gt = st->gt;
     hbar2 = pow(fem->h[0] * fem->h[1] * fem->h[2], 2.0 / 3.0);
     scale = m->mu * hbar2;
     hmin = fem->h[0] < fem->h[1] ? fem->h[0] : fem->h[1];
@@ -7833,7 +8125,8 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
         st->have_g = 1;
     }
     for (;;) {
-        double fres = lce__fst_fres(g, n3, scale);
+        double fres = lce__fst_fres(g, n3, scale), dphi0, a, Et;
+        int accepted;
         s.energy = st->E; s.fres = fres; s.steps = fem->steps;
         lce__fst_eta(st, fres, o.ftol);
         s.converged = fres < o.ftol;
@@ -7843,219 +8136,25 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
         if (o.monitor && (st->iter % o.monitor_every) == 0 &&
             o.monitor(o.monitor_ctx, fem, &s)) { r = LCE_ERR_INTERRUPTED; break; }
         if (st->method == LCE_FEM_STATIC_FIRE2) {
-            /* FIRE 2.0: v is st->d; f = -g. One evaluation per step. */
-            double dt0 = lce_fem_dt_stable(fem, m, o.rho, 1.0), dt, P = 0, vn, fn, mix;
-            double *v = d;
-            P = -lce__fst_dot(g, v, n3);
-            if (P > 0) {
-                st->fire_npos++;
-                if (st->fire_npos > 20) {
-                    st->fire_dt *= 1.1; if (st->fire_dt > so.fire_dtmax) st->fire_dt = so.fire_dtmax;
-                    st->fire_alpha *= 0.99;
-                }
-            } else if (st->iter > 0) {
-                st->fire_npos = 0;
-                st->fire_dt *= 0.5; if (st->fire_dt < 0.02) st->fire_dt = 0.02;
-                st->fire_alpha = 0.25;
-                for (i = 0; i < n3; i++) u[i] -= 0.5 * st->gamma * v[i];  /* gamma: last dt */
-                memset(v, 0, n3 * sizeof(double));
-            }
-            dt = st->fire_dt * dt0;
-            for (i = 0; i < n3; i++) v[i] -= dt * g[i] / (o.rho * fem->mass[i / 3]) * (st->dinv[i] > 0);
-            vn = sqrt(lce__fst_dot(v, v, n3)); fn = sqrt(lce__fst_dot(g, g, n3));
-            mix = fn > 0 ? st->fire_alpha * vn / fn : 0;
-            for (i = 0; i < n3; i++) { v[i] = (1.0 - st->fire_alpha) * v[i] - mix * g[i]; xt[i] = u[i] + dt * v[i]; }
-            rf = lce_fem_forces(fem, m, xt, gt, &st->E);
-            st->evals++; fem->steps++;
-            if (rf != LCE_OK) {
-                /* rejected: stop and shrink */
-                st->rejected++;
-                memset(v, 0, n3 * sizeof(double));
-                st->fire_dt *= 0.5; if (st->fire_dt < 0.02) st->fire_dt = 0.02;
-                st->fire_npos = 0; st->fire_alpha = 0.25;
-                rf = lce_fem_forces(fem, m, u, gt, &st->E);
-                st->evals++; fem->steps++;
-                if (rf != LCE_OK) { r = rf; break; }
-            } else memcpy(u, xt, n3 * sizeof(double));
-            for (i = 0; i < n3; i++) g[i] = -gt[i];
-            st->gamma = dt;
-            s.dt = dt;
-            st->iter++;
+            rf = lce__fst_fire_step(st, fem, m, &o, &so, &s.dt);
+            if (rf != LCE_OK) { r = rf; break; }
             continue;
         }
-        {
-            /* ---- direction ---- */
-            double phi0 = st->E, dphi0, a, lo = 0, hi = -1, dlo, dhi = 0, amax, Et = 0, dphit = 0;
-            int trial, accepted = 0, contra = 0;
-            if (st->method == LCE_FEM_STATIC_LBFGS) {
-                if (st->npairs == 0) st->gamma = 1.0;
-                lce__fst_direction(st, fem, g, d);
-            } else if (st->method == LCE_FEM_STATIC_NEWTON) {
-                /* truncated Newton: PCG on H d = -g to the relative residual eta (Eisenstat-Walker
-                   style: eta = min(0.1, sqrt(fres))), H p = (g(u + e p) - g(u)) / e with the
-                   largest nodal |e p| = 3e-8 min(h); stops at negative curvature (then the last
-                   iterate, or p itself on the first) */
-                double *rr = st->S, *z = st->S + n3, *pv = st->S + 2 * n3, *Hp = st->Y, rz, r0, rn;
-                double eta = sqrt(lce__fst_fres(g, n3, scale));
-                int it;
-                if (eta > 0.1) eta = 0.1;
-                for (i = 0; i < n3; i++) { d[i] = 0; rr[i] = -g[i]; }
-                lce__fst_prec(st, fem, rr, z);
-                memcpy(pv, z, n3 * sizeof(double));
-                rz = lce__fst_dot(rr, z, n3);
-                r0 = sqrt(lce__fst_dot(rr, rr, n3));
-                for (it = 0; it < 500; it++) {
-                    double ep = 3e-8 * hmin / lce__fst_maxnode(pv, n3), pHp, al, rzn, be;
-                    for (i = 0; i < n3; i++) xt[i] = u[i] + ep * pv[i];
-                    rf = lce_fem_forces(fem, m, xt, gt, &Et);
-                    st->evals++; fem->steps++;
-                    if (rf != LCE_OK) { if (it == 0) memcpy(d, pv, n3 * sizeof(double)); break; }
-                    for (i = 0; i < n3; i++) Hp[i] = (-gt[i] - g[i]) / ep;
-                    pHp = lce__fst_dot(pv, Hp, n3);
-                    if (!(pHp > 0)) { if (it == 0) memcpy(d, pv, n3 * sizeof(double)); break; }
-                    al = rz / pHp;
-                    for (i = 0; i < n3; i++) { d[i] += al * pv[i]; rr[i] -= al * Hp[i]; }
-                    rn = sqrt(lce__fst_dot(rr, rr, n3));
-                    if (rn <= eta * r0) break;
-                    lce__fst_prec(st, fem, rr, z);
-                    rzn = lce__fst_dot(rr, z, n3);
-                    be = rzn / rz; rz = rzn;
-                    for (i = 0; i < n3; i++) pv[i] = z[i] + be * pv[i];
-                }
-            } else {
-                /* PR+ with z = D^-1 g: beta = z+.(g+ - g) / z.g, kept in work via gt */
-                double *z = st->xt;
-                lce__fst_prec(st, fem, g, z);
-                if (st->iter == 0 || st->npairs == 0) {
-                    for (i = 0; i < n3; i++) d[i] = -z[i];
-                } else {
-                    double num = 0, den = st->rho[0], beta;
-                    for (i = 0; i < n3; i++) num += z[i] * (g[i] - st->Y[i]);
-                    beta = den > 0 ? num / den : 0;
-                    if (!(beta > 0)) beta = 0;
-                    for (i = 0; i < n3; i++) d[i] = -z[i] + beta * d[i];
-                }
-                st->rho[1 % st->memory] = lce__fst_dot(z, g, n3);
-            }
-            dphi0 = lce__fst_dot(g, d, n3);
-            if (!(dphi0 < 0)) {
-                st->restarts++; st->npairs = 0; st->gamma = 1.0;
-                lce__fst_prec(st, fem, g, st->xt);
-                for (i = 0; i < n3; i++) d[i] = -st->xt[i];
-                dphi0 = lce__fst_dot(g, d, n3);
-                if (!(dphi0 < 0)) { r = LCE_ERR_NOCONV; break; }
-            }
-            amax = so.max_step * hmin / lce__fst_maxnode(d, n3);
-            a = 1.0;  /* the L-BFGS step; D^-1 g is a Jacobi step, 1 too */
-            if ((st->method == LCE_FEM_STATIC_CG || (st->npairs == 0 && st->method == LCE_FEM_STATIC_LBFGS)) &&
-                st->last_a > 0) a = st->last_a;
-            if (a > amax) a = amax;
-            dlo = dphi0;
-            for (trial = 0; trial < so.max_trials; trial++) {
-                int wolfe, approx, bad;
-                for (i = 0; i < n3; i++) xt[i] = u[i] + a * d[i];
-                rf = lce_fem_forces(fem, m, xt, gt, &Et);
-                st->evals++; fem->steps++;
-                bad = rf != LCE_OK || !(Et - Et == 0);
-                if (bad) {
-                    st->rejected++;
-                    hi = a; dhi = 1e300;
-                    a = 0.5 * (lo + hi);
-                    continue;
-                }
-                dphit = -lce__fst_dot(gt, d, n3);  /* gt holds the forces */
-                wolfe = !st->force_mode && Et <= phi0 + 1e-4 * a * dphi0 && dphit >= 0.9 * dphi0;
-                approx = (st->force_mode || Et <= phi0 + so.energy_slack * fabs(phi0)) &&
-                         dphit >= 0.9 * dphi0 && dphit <= -0.8 * dphi0;
-                if (st->method == LCE_FEM_STATIC_CG) {
-                    /* CG wants a closer line minimum */
-                    wolfe = wolfe && fabs(dphit) <= 0.4 * fabs(dphi0);
-                    approx = approx && fabs(dphit) <= 0.4 * fabs(dphi0);
-                }
-                if (wolfe || approx) { accepted = 1; break; }
-                if (!st->force_mode && Et > phi0 + so.energy_slack * fabs(phi0) && dphit < 0) {
-                    /* the energy rose while the forces still point downhill */
-                    if (trial > 0 && so.energy < 0 && ++contra >= 2) st->force_mode = 1;
-                    hi = a; dhi = dphit;
-                    a = 0.5 * (lo + hi);
-                    continue;
-                }
-                if (dphit > 0 || (!st->force_mode && Et > phi0 + 1e-4 * a * dphi0)) {
-                    hi = a; dhi = dphit;
-                } else {
-                    lo = a; dlo = dphit;
-                }
-                if (hi < 0) {
-                    /* still descending steeply, no upper bound: extrapolate (secant), at most 4x,
-                       never beyond the step cap (accepted there: a trust-region step) */
-                    double an = dlo < 0 && dlo > dphi0 ? a * dphi0 / (dphi0 - dlo) : 4 * a;
-                    if (a >= amax) { accepted = 1; break; }
-                    if (an > 4 * a) an = 4 * a;
-                    if (an < 1.5 * a) an = 1.5 * a;
-                    if (an > amax) an = amax;
-                    a = an;
-                } else {
-                    double an, w = hi - lo;
-                    if (dhi < 1e299 && dhi > dlo) an = lo - dlo * w / (dhi - dlo);
-                    else an = 0.5 * (lo + hi);
-                    if (an < lo + 0.1 * w) an = lo + 0.1 * w;
-                    if (an > hi - 0.1 * w) an = hi - 0.1 * w;
-                    a = an;
-                }
-            }
-            if (!accepted) {
-                if (lo > 0) {
-                    /* a step that decreased (the energy, or f.d still < 0): take the best bracket end */
-                    a = lo;
-                    for (i = 0; i < n3; i++) xt[i] = u[i] + a * d[i];
-                    rf = lce_fem_forces(fem, m, xt, gt, &Et);
-                    st->evals++; fem->steps++;
-                    if (rf != LCE_OK) { r = rf; break; }
-                    accepted = 1;
-                } else {
-                    st->restarts++; st->npairs = 0; st->gamma = 1.0;
-                    st->last_a = 0;
-                    st->iter++;
-                    if (st->restarts > 50 && st->iter < 2 * st->restarts) { r = LCE_ERR_NOCONV; break; }
-                    continue;
-                }
-            }
-            /* ---- accept: pair s = a d, y = g+ - g ---- */
-            {
-                double sy, yy, ss, *sv, *yv;
-                long slot = st->head % st->memory;
-                sv = st->S + slot * n3; yv = st->Y + slot * n3;
-                if (st->method == LCE_FEM_STATIC_NEWTON) {
-                    for (i = 0; i < n3; i++) { u[i] = xt[i]; g[i] = -gt[i]; }
-                } else if (st->method == LCE_FEM_STATIC_CG) {
-                    /* keep the old gradient (Y) and z.g (rho[0]) for beta */
-                    memcpy(st->Y, g, n3 * sizeof(double));
-                    st->rho[0] = st->rho[1 % st->memory];
-                    for (i = 0; i < n3; i++) { u[i] = xt[i]; g[i] = -gt[i]; }
-                    st->npairs = 1;
-                } else {
-                    for (i = 0; i < n3; i++) {
-                        double gn = -gt[i];
-                        sv[i] = a * d[i]; yv[i] = gn - g[i];
-                        u[i] = xt[i]; g[i] = gn;
-                    }
-                    sy = lce__fst_dot(sv, yv, n3);
-                    if (st->fourier && st->npairs >= 2 && st->iter % 10 != 0) yy = sy / st->gamma;  /* keep gamma */
-                    else if (st->fourier) { lce__fst_prec(st, fem, yv, xt); yy = lce__fst_dot(yv, xt, n3); }
-                    else yy = lce__fst_dot3(yv, st->dinv, yv, n3);
-                    ss = lce__fst_dot(sv, sv, n3);
-                    if (sy > 1e-12 * sqrt(ss * lce__fst_dot(yv, yv, n3)) && yy > 0) {
-                        st->rho[slot] = 1.0 / sy;
-                        st->gamma = sy / yy;
-                        st->head = (st->head + 1) % st->memory;
-                        if (st->npairs < st->memory) st->npairs++;
-                    }
-                }
-                st->E = Et;
-                s.dt = st->last_a = a;
-                st->iter++;
-            }
+        rf = lce__fst_search_dir(st, fem, m, scale, hmin, &dphi0);
+        if (rf != LCE_OK) { r = rf; break; }
+        rf = lce__fst_line_search(st, fem, m, &so, hmin, dphi0, &a, &Et, &accepted);
+        if (rf != LCE_OK) { r = rf; break; }
+        if (!accepted) {
+            st->restarts++; st->npairs = 0; st->gamma = 1.0;
+            st->last_a = 0;
+            st->iter++;
+            if (st->restarts > 50 && st->iter < 2 * st->restarts) { r = LCE_ERR_NOCONV; break; }
+            continue;
         }
+        lce__fst_accept(st, fem, a);
+        st->E = Et;
+        s.dt = st->last_a = a;
+        st->iter++;
     }
 done:
     for (i = 0; i < n3; i++) fem->f[i] = -g[i];
@@ -10142,19 +10241,25 @@ static int lce__map_level(double v, double vmin, double vmax)
     return (int)floor(t * (LCE__MAP_LEVELS - 1) + 0.5);
 }
 
-LCEDEF lce_result lce_png_write_map(const char *path, const lce_image_map_t *m)
+/* the map's layout (pixels): field scale, axis and colour-bar ranges and tick steps, margins */
+typedef struct lce__map_layout {
+    double x0, x1, y0, y1, vmin, vmax, xs, ys, vs;  /* axis ranges, colour range, tick steps */
+    int s, ts, pad, tl, lh;    /* pixels per sample, text scale, padding, tick length, line height */
+    int PW, PH, left, top;     /* the field's size and position */
+    int right0, bw, cbh, vbw;  /* colour bar: left, width, height, widest tick label */
+    int abox, aw, sq, hasarrow; /* arrow box: height, width, the arrow's square */
+    int W, H;                  /* the image */
+} lce__map_layout_t;
+
+/* text scale, margins from the widest labels, tick steps coarsened until the labels fit;
+   LCE_ERR_ARGS for an image over 2^27 pixels of field */
+static lce_result lce__map_layout(const lce_image_map_t *m, lce__map_layout_t *L)
 {
-    const int black = LCE__INK_BLACK, boxc = LCE__INK_BOX;
-    unsigned char pal[3 * LCE__INK_COUNT];
-    lce__img_t im;
     double x0, x1, y0, y1, vmin, vmax, xs, ys, vs;
     int s, ts, pad, tl, lh, PW, PH, left, top, bottom, right0, bw, cbh, colw, ybw = 0, vbw = 0;
     int abox = 0, aw = 0, sq = 0, W, H, i, j, nxl, hasarrow;
     long k, k0, k1;
     char lab[64];
-    size_t npx;
-    lce_result r;
-    if (!m || !m->v || m->nx <= 0 || m->ny <= 0 || m->scale < 0) return LCE_ERR_ARGS;
     s = m->scale;
     if (s == 0) { s = (int)floor(600.0 / (m->nx > m->ny ? m->nx : m->ny) + 0.5); if (s < 1) s = 1; }
     if ((double)m->nx * s * (double)m->ny * s > (double)(1 << 27)) return LCE_ERR_ARGS;
@@ -10215,8 +10320,120 @@ LCEDEF lce_result lce_png_write_map(const char *path, const lce_image_map_t *m)
     W = right0 + (colw > aw ? colw : aw) + pad;
     H = top + (PH > cbh + (hasarrow ? abox + 2 * pad : 0) ? PH : cbh + (hasarrow ? abox + 2 * pad : 0)) + bottom;
     if (m->title && lce__text_w(m->title, ts) + 2 * pad > W) W = lce__text_w(m->title, ts) + 2 * pad;
-    npx = (size_t)W * (size_t)H;
-    im.w = W; im.h = H;
+    L->x0 = x0; L->x1 = x1; L->y0 = y0; L->y1 = y1; L->vmin = vmin; L->vmax = vmax;
+    L->xs = xs; L->ys = ys; L->vs = vs;
+    L->s = s; L->ts = ts; L->pad = pad; L->tl = tl; L->lh = lh;
+    L->PW = PW; L->PH = PH; L->left = left; L->top = top;
+    L->right0 = right0; L->bw = bw; L->cbh = cbh; L->vbw = vbw;
+    L->abox = abox; L->aw = aw; L->sq = sq; L->hasarrow = hasarrow;
+    L->W = W; L->H = H;
+    return LCE_OK;
+}
+
+/* the field's frame, the x and y ticks with their numbers (outside the data), title, axis labels */
+static void lce__map_draw_axes(lce__img_t *im, const lce_image_map_t *m, const lce__map_layout_t *L)
+{
+    const int black = LCE__INK_BLACK;
+    const double x0 = L->x0, x1 = L->x1, y0 = L->y0, y1 = L->y1, xs = L->xs, ys = L->ys;
+    const int ts = L->ts, pad = L->pad, tl = L->tl, lh = L->lh, PW = L->PW, PH = L->PH;
+    const int left = L->left, top = L->top, W = L->W;
+    int th = ts > 1 ? 2 : 1;
+    long k, k0, k1;
+    char lab[64];
+    lce__img_rect(im, left - th, top - th, PW + 2 * th, th, black);
+    lce__img_rect(im, left - th, top + PH, PW + 2 * th, th, black);
+    lce__img_rect(im, left - th, top, th, PH, black);
+    lce__img_rect(im, left + PW, top, th, PH, black);
+    lce__tick_range(fmin(x0, x1), fmax(x0, x1), xs, &k0, &k1);
+    for (k = k0; k <= k1; k++) {
+        int px = left + (int)floor((k * xs - x0) / (x1 - x0) * PW + 0.5);
+        if (px > left + PW - 1) px = left + PW - 1;
+        lce__img_rect(im, px - th / 2, top + PH, th, tl + th, black);
+        lce__tick_label(lab, k * xs, xs);
+        lce__img_text(im, px - lce__text_w(lab, ts) / 2, top + PH + th + tl + 2 * ts, lab, ts, 0, black);
+    }
+    lce__tick_range(fmin(y0, y1), fmax(y0, y1), ys, &k0, &k1);
+    for (k = k0; k <= k1; k++) {
+        int py = top + PH - (int)floor((k * ys - y0) / (y1 - y0) * PH + 0.5);
+        if (py > top + PH - 1) py = top + PH - 1;
+        lce__img_rect(im, left - th - tl, py - th / 2, tl + th, th, black);
+        lce__tick_label(lab, k * ys, ys);
+        lce__img_text(im, left - th - tl - 2 * ts - lce__text_w(lab, ts), py - 7 * ts / 2, lab, ts, 0, black);
+    }
+    if (m->title) { /* centred over the plot, kept inside the image */
+        int tw = lce__text_w(m->title, ts), tx = left + PW / 2 - tw / 2;
+        if (tx + tw > W - pad) tx = W - pad - tw;
+        lce__img_text(im, tx < pad ? pad : tx, pad, m->title, ts, 0, black);
+    }
+    if (m->xlabel)
+        lce__img_text(im, left + PW / 2 - lce__text_w(m->xlabel, ts) / 2, top + PH + th + tl + 2 * ts + lh + pad,
+                      m->xlabel, ts, 0, black);
+    if (m->ylabel)
+        lce__img_text(im, pad, top + PH / 2 + lce__text_w(m->ylabel, ts) / 2, m->ylabel, ts, 1, black);
+}
+
+/* the colour bar (vmax at the top) with its ticks and label; the arrow's box under it */
+static void lce__map_draw_bar(lce__img_t *im, const lce_image_map_t *m, const lce__map_layout_t *L)
+{
+    const int black = LCE__INK_BLACK, boxc = LCE__INK_BOX;
+    const double x0 = L->x0, x1 = L->x1, y0 = L->y0, y1 = L->y1, vmin = L->vmin, vmax = L->vmax, vs = L->vs;
+    const int ts = L->ts, pad = L->pad, tl = L->tl, PW = L->PW, PH = L->PH, top = L->top;
+    const int right0 = L->right0, bw = L->bw, cbh = L->cbh, vbw = L->vbw, abox = L->abox, aw = L->aw, sq = L->sq;
+    int th = ts > 1 ? 2 : 1, j;
+    long k, k0, k1;
+    char lab[64];
+    /* colour bar: vmax at the top */
+    for (j = 0; j < cbh; j++)
+        lce__img_rect(im, right0, top + j, bw, 1,
+                      (int)floor((LCE__MAP_LEVELS - 1) * (1.0 - (double)j / (cbh > 1 ? cbh - 1 : 1)) + 0.5));
+    lce__img_rect(im, right0 - th, top - th, bw + 2 * th, th, black);
+    lce__img_rect(im, right0 - th, top + cbh, bw + 2 * th, th, black);
+    lce__img_rect(im, right0 - th, top, th, cbh, black);
+    lce__img_rect(im, right0 + bw, top, th, cbh, black);
+    lce__tick_range(vmin, vmax, vs, &k0, &k1);
+    for (k = k0; k <= k1; k++) {
+        int py = top + cbh - 1 - (int)floor((k * vs - vmin) / (vmax - vmin) * (cbh - 1) + 0.5);
+        lce__img_rect(im, right0 + bw + th, py - th / 2, tl, th, black);
+        lce__tick_label(lab, k * vs, vs);
+        lce__img_text(im, right0 + bw + th + tl + 2 * ts, py - 7 * ts / 2, lab, ts, 0, black);
+    }
+    if (m->vlabel)
+        lce__img_text(im, right0 + bw + th + tl + 2 * ts + vbw + pad, top + cbh / 2 + lce__text_w(m->vlabel, ts) / 2,
+                      m->vlabel, ts, 1, black);
+    if (L->hasarrow) { /* a box under the colour bar; the direction mapped through the axes' scales */
+        int bx = right0, by = top + cbh + 2 * pad, half = aw / 2;
+        double du = m->arrow[0] * PW / (x1 - x0), dv = -m->arrow[1] * PH / (y1 - y0), nd = sqrt(du * du + dv * dv);
+        double cx = bx + half, cy = by + 0.5 * sq, La = 0.5 * sq - 5 * ts, hx, hy;
+        int at = ts + 1;
+        lce__img_rect(im, bx, by, aw, 1, boxc); lce__img_rect(im, bx, by + abox - 1, aw, 1, boxc);
+        lce__img_rect(im, bx, by, 1, abox, boxc); lce__img_rect(im, bx + aw - 1, by, 1, abox, boxc);
+        if (nd > 0 && lce__finite(nd)) {
+            du /= nd; dv /= nd;
+            lce__img_line(im, cx - La * du, cy - La * dv, cx + La * du, cy + La * dv, at, black);
+            hx = cx + La * du; hy = cy + La * dv;
+            /* head: two strokes at +-150 degrees from the direction */
+            lce__img_line(im, hx, hy, hx + 0.35 * La * (-0.866 * du - 0.5 * dv), hy + 0.35 * La * (-0.866 * dv + 0.5 * du), at, black);
+            lce__img_line(im, hx, hy, hx + 0.35 * La * (-0.866 * du + 0.5 * dv), hy + 0.35 * La * (-0.866 * dv - 0.5 * du), at, black);
+        }
+        if (m->arrow_label)
+            lce__img_text(im, bx + half - lce__text_w(m->arrow_label, ts) / 2, by + sq, m->arrow_label, ts, 0, black);
+    }
+}
+
+LCEDEF lce_result lce_png_write_map(const char *path, const lce_image_map_t *m)
+{
+    unsigned char pal[3 * LCE__INK_COUNT];
+    lce__img_t im;
+    lce__map_layout_t L;
+    int s, PW, PH, W, i, j;
+    size_t npx;
+    lce_result r;
+    if (!m || !m->v || m->nx <= 0 || m->ny <= 0 || m->scale < 0) return LCE_ERR_ARGS;
+    r = lce__map_layout(m, &L);
+    if (r != LCE_OK) return r;
+    s = L.s; PW = L.PW; PH = L.PH; W = L.W;
+    npx = (size_t)L.W * (size_t)L.H;
+    im.w = L.W; im.h = L.H;
     im.p = (unsigned char *)LCE_MALLOC(npx);
     if (!im.p) return LCE_ERR_NOMEM;
     memset(im.p, LCE__INK_WHITE, npx);
@@ -10226,80 +10443,12 @@ LCEDEF lce_result lce_png_write_map(const char *path, const lce_image_map_t *m)
     /* the field, y up */
     for (j = 0; j < PH; j++) {
         const double *row = m->v + (size_t)(m->ny - 1 - j / s) * m->nx;
-        unsigned char *o = im.p + (size_t)(top + j) * W + left;
-        for (i = 0; i < PW; i++) o[i] = (unsigned char)lce__map_level(row[i / s], vmin, vmax);
+        unsigned char *o = im.p + (size_t)(L.top + j) * W + L.left;
+        for (i = 0; i < PW; i++) o[i] = (unsigned char)lce__map_level(row[i / s], L.vmin, L.vmax);
     }
-    /* frame and ticks (outside the data) */
-    {
-        int th = ts > 1 ? 2 : 1;
-        lce__img_rect(&im, left - th, top - th, PW + 2 * th, th, black);
-        lce__img_rect(&im, left - th, top + PH, PW + 2 * th, th, black);
-        lce__img_rect(&im, left - th, top, th, PH, black);
-        lce__img_rect(&im, left + PW, top, th, PH, black);
-        lce__tick_range(fmin(x0, x1), fmax(x0, x1), xs, &k0, &k1);
-        for (k = k0; k <= k1; k++) {
-            int px = left + (int)floor((k * xs - x0) / (x1 - x0) * PW + 0.5);
-            if (px > left + PW - 1) px = left + PW - 1;
-            lce__img_rect(&im, px - th / 2, top + PH, th, tl + th, black);
-            lce__tick_label(lab, k * xs, xs);
-            lce__img_text(&im, px - lce__text_w(lab, ts) / 2, top + PH + th + tl + 2 * ts, lab, ts, 0, black);
-        }
-        lce__tick_range(fmin(y0, y1), fmax(y0, y1), ys, &k0, &k1);
-        for (k = k0; k <= k1; k++) {
-            int py = top + PH - (int)floor((k * ys - y0) / (y1 - y0) * PH + 0.5);
-            if (py > top + PH - 1) py = top + PH - 1;
-            lce__img_rect(&im, left - th - tl, py - th / 2, tl + th, th, black);
-            lce__tick_label(lab, k * ys, ys);
-            lce__img_text(&im, left - th - tl - 2 * ts - lce__text_w(lab, ts), py - 7 * ts / 2, lab, ts, 0, black);
-        }
-        if (m->title) { /* centred over the plot, kept inside the image */
-            int tw = lce__text_w(m->title, ts), tx = left + PW / 2 - tw / 2;
-            if (tx + tw > W - pad) tx = W - pad - tw;
-            lce__img_text(&im, tx < pad ? pad : tx, pad, m->title, ts, 0, black);
-        }
-        if (m->xlabel)
-            lce__img_text(&im, left + PW / 2 - lce__text_w(m->xlabel, ts) / 2, top + PH + th + tl + 2 * ts + lh + pad,
-                          m->xlabel, ts, 0, black);
-        if (m->ylabel)
-            lce__img_text(&im, pad, top + PH / 2 + lce__text_w(m->ylabel, ts) / 2, m->ylabel, ts, 1, black);
-        /* colour bar: vmax at the top */
-        for (j = 0; j < cbh; j++)
-            lce__img_rect(&im, right0, top + j, bw, 1,
-                          (int)floor((LCE__MAP_LEVELS - 1) * (1.0 - (double)j / (cbh > 1 ? cbh - 1 : 1)) + 0.5));
-        lce__img_rect(&im, right0 - th, top - th, bw + 2 * th, th, black);
-        lce__img_rect(&im, right0 - th, top + cbh, bw + 2 * th, th, black);
-        lce__img_rect(&im, right0 - th, top, th, cbh, black);
-        lce__img_rect(&im, right0 + bw, top, th, cbh, black);
-        lce__tick_range(vmin, vmax, vs, &k0, &k1);
-        for (k = k0; k <= k1; k++) {
-            int py = top + cbh - 1 - (int)floor((k * vs - vmin) / (vmax - vmin) * (cbh - 1) + 0.5);
-            lce__img_rect(&im, right0 + bw + th, py - th / 2, tl, th, black);
-            lce__tick_label(lab, k * vs, vs);
-            lce__img_text(&im, right0 + bw + th + tl + 2 * ts, py - 7 * ts / 2, lab, ts, 0, black);
-        }
-        if (m->vlabel)
-            lce__img_text(&im, right0 + bw + th + tl + 2 * ts + vbw + pad, top + cbh / 2 + lce__text_w(m->vlabel, ts) / 2,
-                          m->vlabel, ts, 1, black);
-        if (hasarrow) { /* a box under the colour bar; the direction mapped through the axes' scales */
-            int bx = right0, by = top + cbh + 2 * pad, half = aw / 2;
-            double du = m->arrow[0] * PW / (x1 - x0), dv = -m->arrow[1] * PH / (y1 - y0), nd = sqrt(du * du + dv * dv);
-            double cx = bx + half, cy = by + 0.5 * sq, La = 0.5 * sq - 5 * ts, hx, hy;
-            int at = ts + 1;
-            lce__img_rect(&im, bx, by, aw, 1, boxc); lce__img_rect(&im, bx, by + abox - 1, aw, 1, boxc);
-            lce__img_rect(&im, bx, by, 1, abox, boxc); lce__img_rect(&im, bx + aw - 1, by, 1, abox, boxc);
-            if (nd > 0 && lce__finite(nd)) {
-                du /= nd; dv /= nd;
-                lce__img_line(&im, cx - La * du, cy - La * dv, cx + La * du, cy + La * dv, at, black);
-                hx = cx + La * du; hy = cy + La * dv;
-                /* head: two strokes at +-150 degrees from the direction */
-                lce__img_line(&im, hx, hy, hx + 0.35 * La * (-0.866 * du - 0.5 * dv), hy + 0.35 * La * (-0.866 * dv + 0.5 * du), at, black);
-                lce__img_line(&im, hx, hy, hx + 0.35 * La * (-0.866 * du + 0.5 * dv), hy + 0.35 * La * (-0.866 * dv - 0.5 * du), at, black);
-            }
-            if (m->arrow_label)
-                lce__img_text(&im, bx + half - lce__text_w(m->arrow_label, ts) / 2, by + sq, m->arrow_label, ts, 0, black);
-        }
-    }
-    r = lce__png_write(path, W, H, im.p, 1, pal, LCE__INK_COUNT);
+    lce__map_draw_axes(&im, m, &L);
+    lce__map_draw_bar(&im, m, &L);
+    r = lce__png_write(path, L.W, L.H, im.p, 1, pal, LCE__INK_COUNT);
     LCE_FREE(im.p);
     return r;
 }
@@ -10375,12 +10524,93 @@ static long lce__svg_hits(const lce_svg_plot_t *pl, const lce__svg_frame_t *f, d
     return hits;
 }
 
+static const char *const lce__svg_pal[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf", "#7f7f7f"};
+
+/* 1 if band i repeats the (label, colour) of an earlier labelled band (which then holds its key) */
+static int lce__svg_band_dup(const lce_svg_plot_t *pl, int i)
+{
+    const lce_svg_band_t *b = &pl->bands[i];
+    int j, dup = 0;
+    for (j = 0; j < i && !dup; j++)
+        dup = pl->bands[j].label && !strcmp(pl->bands[j].label, b->label) &&
+              !strcmp(pl->bands[j].color ? pl->bands[j].color : "", b->color ? b->color : "");
+    return dup;
+}
+
+/* legend entries (labelled series, then each distinct (label, colour) of the bands) and the
+   legend's box lw x lhh at (lx, ly): the first free inside corner, else outside on the right
+   (widening the right margin of f). Returns the number of entries, 0 = no legend */
+static int lce__svg_legend_place(const lce_svg_plot_t *pl, lce__svg_frame_t *f, double *lx, double *ly,
+                                 int *lw, int *lhh)
+{
+    int s, i, nent = 0, maxc = 0, outside = 0;
+    for (s = 0; s < pl->nseries; s++)
+        if (pl->series[s].label) { nent++; i = (int)strlen(pl->series[s].label); maxc = i > maxc ? i : maxc; }
+    for (i = 0; i < pl->nbands; i++) {
+        int j;
+        if (!pl->bands[i].label || lce__svg_band_dup(pl, i)) continue;
+        nent++; j = (int)strlen(pl->bands[i].label); maxc = j > maxc ? j : maxc;
+    }
+    if (pl->legend < 0) nent = 0;
+    if (nent) {
+        *lw = 40 + 7 * maxc; *lhh = 10 + 16 * nent;
+        outside = pl->legend == 1;
+        if (!outside) { /* first free inside corner, else outside */
+            int c, found = 0;
+            for (c = 0; c < 4 && !found; c++) {
+                double bx = (c == 0 || c == 2) ? f->W - f->R - 8 - *lw : f->L + 8;
+                double by = c < 2 ? f->T + 8 : f->H - f->B - 8 - *lhh;
+                if (lce__svg_hits(pl, f, bx, by, bx + *lw, by + *lhh) == 0) { found = 1; *lx = bx; *ly = by; }
+            }
+            outside = !found;
+        }
+        if (outside) {
+            f->R = 20 + *lw + 12;
+            if (f->W - f->L - f->R < 120) f->W = f->L + f->R + 120;
+            lce__svg_frame_set(f);
+            *lx = f->W - f->R + 12; *ly = f->T;
+        }
+    }
+    return nent;
+}
+
+/* the legend box, keys in each entry's own style */
+static void lce__svg_legend_draw(FILE *fp, const lce_svg_plot_t *pl, double lx, double ly, int lw, int lhh)
+{
+    int s, i, row = 0;
+    fprintf(fp, "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"white\" fill-opacity=\"0.9\" stroke=\"#999\"/>\n", lx, ly, lw, lhh);
+    for (s = 0; s < pl->nseries; s++) {
+        const lce_svg_series_t *se = &pl->series[s];
+        const char *col = se->color ? se->color : lce__svg_pal[s % 8];
+        double ty = ly + 5 + 16 * row + 12;
+        if (!se->label) continue;
+        if (se->style != 1)
+            fprintf(fp, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"1.8\"/>", lx + 8, ty - 4, lx + 30, ty - 4, col);
+        if (se->style >= 1)
+            fprintf(fp, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"/>", lx + 19, ty - 4, col);
+        fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\">", lx + 36, ty);
+        lce__svg_text(fp, se->label);
+        fprintf(fp, "</text>\n");
+        row++;
+    }
+    for (i = 0; i < pl->nbands; i++) {
+        const lce_svg_band_t *b = &pl->bands[i];
+        double ty = ly + 5 + 16 * row + 12;
+        if (!b->label || lce__svg_band_dup(pl, i)) continue;
+        fprintf(fp, "<rect x=\"%.1f\" y=\"%.1f\" width=\"22\" height=\"10\" fill=\"%s\" fill-opacity=\"0.25\" stroke=\"#999\"/>",
+                lx + 8, ty - 9, b->color ? b->color : "#cccccc");
+        fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\">", lx + 36, ty);
+        lce__svg_text(fp, b->label);
+        fprintf(fp, "</text>\n");
+        row++;
+    }
+}
+
 LCEDEF lce_result lce_svg_plot_write(const char *path, const lce_svg_plot_t *pl)
 {
-    static const char *pal[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf", "#7f7f7f"};
     lce__svg_frame_t fr, *f = &fr;
     double x0 = HUGE_VAL, x1 = -HUGE_VAL, y0 = HUGE_VAL, y1 = -HUGE_VAL, dx, dy, lx = 0, ly = 0;
-    int s, i, nent = 0, maxc = 0, lw = 0, lhh = 0, outside = 0;
+    int s, i, nent, lw = 0, lhh = 0;
     long k, k0, k1;
     lce__file_t file;
     FILE *fp;
@@ -10407,39 +10637,7 @@ LCEDEF lce_result lce_svg_plot_write(const char *path, const lce_svg_plot_t *pl)
     f->W = pl->width > 0 ? pl->width : 640; f->H = pl->height > 0 ? pl->height : 420;
     f->L = 78; f->R = 20; f->T = 36; f->B = 54;
     lce__svg_frame_set(f);
-    /* legend entries: labelled series, then each distinct (label, colour) of the bands */
-    for (s = 0; s < pl->nseries; s++)
-        if (pl->series[s].label) { nent++; i = (int)strlen(pl->series[s].label); maxc = i > maxc ? i : maxc; }
-    for (i = 0; i < pl->nbands; i++) {
-        const lce_svg_band_t *b = &pl->bands[i];
-        int j, dup = 0;
-        if (!b->label) continue;
-        for (j = 0; j < i && !dup; j++)
-            dup = pl->bands[j].label && !strcmp(pl->bands[j].label, b->label) &&
-                  !strcmp(pl->bands[j].color ? pl->bands[j].color : "", b->color ? b->color : "");
-        if (dup) continue;
-        nent++; j = (int)strlen(b->label); maxc = j > maxc ? j : maxc;
-    }
-    if (pl->legend < 0) nent = 0;
-    if (nent) {
-        lw = 40 + 7 * maxc; lhh = 10 + 16 * nent;
-        outside = pl->legend == 1;
-        if (!outside) { /* first free inside corner, else outside */
-            int c, found = 0;
-            for (c = 0; c < 4 && !found; c++) {
-                double bx = (c == 0 || c == 2) ? f->W - f->R - 8 - lw : f->L + 8;
-                double by = c < 2 ? f->T + 8 : f->H - f->B - 8 - lhh;
-                if (lce__svg_hits(pl, f, bx, by, bx + lw, by + lhh) == 0) { found = 1; lx = bx; ly = by; }
-            }
-            outside = !found;
-        }
-        if (outside) {
-            f->R = 20 + lw + 12;
-            if (f->W - f->L - f->R < 120) f->W = f->L + f->R + 120;
-            lce__svg_frame_set(f);
-            lx = f->W - f->R + 12; ly = f->T;
-        }
-    }
+    nent = lce__svg_legend_place(pl, f, &lx, &ly, &lw, &lhh);
     r = lce__file_begin(&file, path, "w");
     if (r != LCE_OK) return r;
     fp = file.fp;
@@ -10470,7 +10668,7 @@ LCEDEF lce_result lce_svg_plot_write(const char *path, const lce_svg_plot_t *pl)
         fprintf(fp, "<line x1=\"%d\" y1=\"%.2f\" x2=\"%d\" y2=\"%.2f\" stroke=\"#888\" stroke-dasharray=\"4,3\"/>\n", f->L, LCE__SVG_PY(f, 0.0), f->W - f->R, LCE__SVG_PY(f, 0.0));
     for (s = 0; s < pl->nseries; s++) {
         const lce_svg_series_t *se = &pl->series[s];
-        const char *col = se->color ? se->color : pal[s % 8];
+        const char *col = se->color ? se->color : lce__svg_pal[s % 8];
         int pen = 0;
         if (se->style != 1) {
             fprintf(fp, "<path fill=\"none\" stroke=\"%s\" stroke-width=\"1.8\" d=\"", col);
@@ -10486,40 +10684,7 @@ LCEDEF lce_result lce_svg_plot_write(const char *path, const lce_svg_plot_t *pl)
                 if (lce__finite(se->x[i]) && lce__finite(se->y[i]))
                     fprintf(fp, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"2.5\" fill=\"%s\"/>\n", LCE__SVG_PX(f, se->x[i]), LCE__SVG_PY(f, se->y[i]), col);
     }
-    if (nent) { /* the legend, keys in each entry's own style */
-        int row = 0;
-        fprintf(fp, "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"white\" fill-opacity=\"0.9\" stroke=\"#999\"/>\n", lx, ly, lw, lhh);
-        for (s = 0; s < pl->nseries; s++) {
-            const lce_svg_series_t *se = &pl->series[s];
-            const char *col = se->color ? se->color : pal[s % 8];
-            double ty = ly + 5 + 16 * row + 12;
-            if (!se->label) continue;
-            if (se->style != 1)
-                fprintf(fp, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"1.8\"/>", lx + 8, ty - 4, lx + 30, ty - 4, col);
-            if (se->style >= 1)
-                fprintf(fp, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"/>", lx + 19, ty - 4, col);
-            fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\">", lx + 36, ty);
-            lce__svg_text(fp, se->label);
-            fprintf(fp, "</text>\n");
-            row++;
-        }
-        for (i = 0; i < pl->nbands; i++) {
-            const lce_svg_band_t *b = &pl->bands[i];
-            double ty = ly + 5 + 16 * row + 12;
-            int j, dup = 0;
-            if (!b->label) continue;
-            for (j = 0; j < i && !dup; j++)
-                dup = pl->bands[j].label && !strcmp(pl->bands[j].label, b->label) &&
-                      !strcmp(pl->bands[j].color ? pl->bands[j].color : "", b->color ? b->color : "");
-            if (dup) continue;
-            fprintf(fp, "<rect x=\"%.1f\" y=\"%.1f\" width=\"22\" height=\"10\" fill=\"%s\" fill-opacity=\"0.25\" stroke=\"#999\"/>",
-                    lx + 8, ty - 9, b->color ? b->color : "#cccccc");
-            fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\">", lx + 36, ty);
-            lce__svg_text(fp, b->label);
-            fprintf(fp, "</text>\n");
-            row++;
-        }
-    }
+    if (nent) lce__svg_legend_draw(fp, pl, lx, ly, lw, lhh);
     if (pl->title) { fprintf(fp, "<text x=\"%d\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">", f->W / 2); lce__svg_text(fp, pl->title); fprintf(fp, "</text>\n"); }
     if (pl->xlabel) { fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">", f->L + (f->W - f->L - f->R) / 2, f->H - 14); lce__svg_text(fp, pl->xlabel); fprintf(fp, "</text>\n"); }
     if (pl->ylabel) { fprintf(fp, "<text transform=\"translate(18,%d) rotate(-90)\" text-anchor=\"middle\">", f->T + (f->H - f->T - f->B) / 2); lce__svg_text(fp, pl->ylabel); fprintf(fp, "</text>\n"); }

@@ -587,7 +587,7 @@ static void test_driver_resume(void)
     snprintf(path, sizeof path, "%s/a.scene", dir);
     sc = fopen(path, "w"); fprintf(sc, "%sout = %s/a\n", base, dir); fclose(sc);
     snprintf(path, sizeof path, "%s/b.scene", dir);
-    sc = fopen(path, "w"); fprintf(sc, "%sout = %s/b\nstop_after = 500\n", base, dir); fclose(sc);
+    sc = fopen(path, "w"); fprintf(sc, "%sout = %s/b\nstop_after = 200\n", base, dir); /* mid-stage: the static solver state is resumed */ fclose(sc);
     snprintf(cmd, sizeof cmd, "./bin/lce-fem %s/a.scene > /dev/null 2>&1", dir);
     rc = system(cmd);
     CHECK(rc == 0);

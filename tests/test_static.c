@@ -4,7 +4,6 @@
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "../lce.h"
-#include "../fem_static.h"
 #include "harness.h"
 #include <stdlib.h>
 #include <string.h>
