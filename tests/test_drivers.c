@@ -78,7 +78,7 @@ static void test_resume(void)
         int rc;
         snprintf(text, sizeof text, "%s%s%sout = a%d\n", BASE, ramp, lim, k);
         drv_put("a.scene", text, -1);
-        snprintf(text, sizeof text, "%s%s%sout = b%d\nstop_after = %d\n", BASE, ramp, lim, k, k ? 450 : 500);
+        snprintf(text, sizeof text, "%s%s%sout = b%d\nstop_after = %d\n", BASE, ramp, lim, k, k ? 450 : 60);
         drv_put("b.scene", text, -1);
         rc = drv_run("$B/lce-fem a.scene");
         CHECK_MSG(rc == 0, "uninterrupted run: exit %d", rc);
