@@ -1405,6 +1405,37 @@ static lce_result lce__file_commit(lce__file_t *f)
     return ok ? LCE_OK : LCE_ERR_IO;
 }
 
+/* Event counters shared by threads (tables' out-of-range evaluations): atomic under OpenMP. */
+static long lce__count_read(long *c)
+{
+    long v;
+#ifdef _OPENMP
+#pragma omp atomic read
+    v = *c;
+#else
+    v = *c;
+#endif
+    return v;
+}
+static void lce__count_reset(long *c)
+{
+#ifdef _OPENMP
+#pragma omp atomic write
+    *c = 0;
+#else
+    *c = 0;
+#endif
+}
+static void lce__count_add(long *c)
+{
+#ifdef _OPENMP
+#pragma omp atomic
+    (*c)++;
+#else
+    (*c)++;
+#endif
+}
+
 /* ======================================================================================
    2. 3x3 ALGEBRA
    ====================================================================================== */
@@ -3842,33 +3873,18 @@ LCEDEF long lce_tab_out_of_range(const lce_table_t *t)
 {
     long v;
     if (!t) return 0;
-#ifdef _OPENMP
-#pragma omp atomic read
-    v = *t->oor_count;
-#else
-    v = *t->oor_count;
-#endif
+    v = lce__count_read(t->oor_count);
     return v + (t->smooth ? lce_tab_smooth_out_of_range(t->smooth) : 0);
 }
 LCEDEF void lce_tab_reset_out_of_range(const lce_table_t *t)
 {
     if (!t) return;
-#ifdef _OPENMP
-#pragma omp atomic write
-    *t->oor_count = 0;
-#else
-    *t->oor_count = 0;
-#endif
+    lce__count_reset(t->oor_count);
     if (t->smooth) lce_tab_smooth_reset_out_of_range(t->smooth);
 }
 static void lce__tab_count_oor(const lce_table_t *t)
 {
-#ifdef _OPENMP
-#pragma omp atomic
-    (*t->oor_count)++;
-#else
-    (*t->oor_count)++;
-#endif
+    lce__count_add(t->oor_count);
 }
 
 LCEDEF lce_result lce_tab_eval(const lce_table_t *t, const double n0[3], const double F[9], double *W,
@@ -5002,12 +5018,7 @@ LCEDEF void lce_tab_smooth_coords(const lce_tab_smooth_t *s, const double n0[3],
 
 static void lce__tsm_count_oor(const lce_tab_smooth_t *s)
 {
-#ifdef _OPENMP
-#pragma omp atomic
-    (*s->oor_count)++;
-#else
-    (*s->oor_count)++;
-#endif
+    lce__count_add(s->oor_count);
 }
 
 /* largest eigenvalue of the isochoric Cb exceeds l3max^2? (I1 > l3max^2 is necessary) */
@@ -5059,23 +5070,13 @@ LCEDEF long lce_tab_smooth_out_of_range(const lce_tab_smooth_t *s)
 {
     long v;
     if (!s) return 0;
-#ifdef _OPENMP
-#pragma omp atomic read
-    v = *s->oor_count;
-#else
-    v = *s->oor_count;
-#endif
+    v = lce__count_read(s->oor_count);
     return v;
 }
 LCEDEF void lce_tab_smooth_reset_out_of_range(const lce_tab_smooth_t *s)
 {
     if (!s) return;
-#ifdef _OPENMP
-#pragma omp atomic write
-    *s->oor_count = 0;
-#else
-    *s->oor_count = 0;
-#endif
+    lce__count_reset(s->oor_count);
 }
 
 static lce_result lce__tsm_alloc(lce_tab_smooth_t **out, const int n[4], int deg)
