@@ -596,7 +596,8 @@ typedef struct lce_tab_smooth_stats {
 LCEDEF lce_result lce_tab_smooth_samples(double *out, long n, const lce_table_t *t, uint64_t seed,
                                          double l3max, int kind, int threads);
 /* lce_tab_smooth_fit: fit the spline to a complete table's energies and stresses (and to
-   opt->extra exact samples). Deterministic (any thread count). Cost: ~10 min on 2 cores.
+   opt->extra exact samples). Deterministic (any thread count). Cost: the samples' exact
+   re-minimisations dominate (minutes; lce-smooth reports the time).
    Returns LCE_OK, LCE_ERR_ARGS (incomplete table), LCE_ERR_NOMEM. */
 LCEDEF lce_result lce_tab_smooth_fit(lce_tab_smooth_t **out, const lce_table_t *t,
                                      const lce_tab_smooth_options_t *opt, lce_tab_smooth_stats_t *st);
@@ -605,11 +606,11 @@ LCEDEF void lce_tab_smooth_free(lce_tab_smooth_t *s);
    load checks the checksum and, if t != NULL, that the parameters match the table's. */
 LCEDEF lce_result lce_tab_smooth_save(const lce_tab_smooth_t *s, const char *path);
 LCEDEF lce_result lce_tab_smooth_load(lce_tab_smooth_t **out, const char *path, const lce_table_t *t,
-                                      char *err, size_t errlen);
+                                      char *err, size_t errsize);
 
 /* lce_tab_smooth_eval: W and P = dW/dF (exactly: P is the derivative of the W returned) at any
    F with det F > 0 (n0 NULL = x). W(s F) = s^2 W(F) off det F = 1, as the table's stresses.
-   P may be NULL. Thread-safe, no allocation; ~0.15 us. Out of the table's range (largest
+   P may be NULL. Thread-safe, no allocation, no eigen-solve (cost: make bench). Out of the table's range (largest
    stretch of the isochoric F above l3_max): the policy of lce_tab_smooth_set_oor.
    Returns LCE_OK, LCE_ERR_INVERTED (det F <= 0), LCE_ERR_NAN, LCE_ERR_ARGS. */
 LCEDEF lce_result lce_tab_smooth_eval(const lce_tab_smooth_t *s, const double n0[3], const double F[9],
@@ -4746,9 +4747,9 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
    x1, 1e-5 lets the stress wiggle near the edges; 1e-4 is the default). Solved by CGLS with
    column scaling from the quasi-interpolant start c_j = sum_i B_j(x_i) W_i / sum_i B_j(x_i) (CGLS
    alone is slow on the smooth error components). The shipped fit:
-       lce-smooth --seed 7 results/r2_ls2_a0.05.lcet -o results/r2_ls2_a0.05.lces
-   48 x 16 x 18 x 12 intervals (252000 coefficients, 2 MB), 80000 + 40000 samples, 500 iterations,
-   ~10 min on 2 shared cores. At 1000 held-out F (validate_smooth): energy error mean 1.0e-4, max
+       lce-smooth --seed 7 data/r2_ls2_a0.05.lcet -o data/r2_ls2_a0.05.lces
+   48 x 16 x 18 x 12 intervals (252000 coefficients, 2 MB), 80000 + 40000 samples, 500 iterations.
+   At 1000 held-out F (validate_smooth): energy error mean 1.0e-4, max
    1.3e-3 (cubic route 2.8e-4, 3.6e-3); deviatoric stress error mean 0.36%, max 15% near equal
    stretches at L3 ~ 3.6 (cubic 0.21%, 3.7%). Known weakness: a uniform grid in x1 does not
    resolve the soft plateau's onset around the ground state (stripe stress within 3e-2 of the
@@ -4757,8 +4758,7 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
    I1 > l3_max^2 first, which is necessary) the out-of-range policy applies and is counted.
    COST. ~70 flops and 3 square roots for the invariants, ~300 multiply-adds for the spline
    (value and 4 partials), ~60 for the stress; no eigen-solve, no allocation, branches only on
-   the degree and the range. ~150 ns (CPU, 2.1 GHz, -O2) per evaluation, 13x below the cubic
-   route. ---------------------------------------------------------------------------------------- */
+   the degree and the range (per-evaluation costs against the other routes: make bench). ---------------------------------------------------------------------------------------- */
 
 #if defined(__GNUC__) || defined(__clang__)
 #define LCE__TSM_INLINE static __inline__ __attribute__((always_inline))
@@ -5616,7 +5616,7 @@ LCEDEF lce_result lce_tab_smooth_save(const lce_tab_smooth_t *s, const char *pat
 }
 
 LCEDEF lce_result lce_tab_smooth_load(lce_tab_smooth_t **out, const char *path, const lce_table_t *t,
-                                      char *err, size_t errlen)
+                                      char *err, size_t errsize)
 {
     FILE *fp;
     unsigned char mg[8];
@@ -5628,18 +5628,18 @@ LCEDEF lce_result lce_tab_smooth_load(lce_tab_smooth_t **out, const char *path, 
     long nc;
     lce_result r;
     const char *why = NULL;
-    if (err && errlen) err[0] = 0;
+    if (err && errsize) err[0] = 0;
     if (!out || !path) return LCE_ERR_ARGS;
     *out = NULL;
     fp = fopen(path, "rb");
-    if (!fp) { if (err) snprintf(err, errlen, "%s: cannot open", path); return LCE_ERR_IO; }
+    if (!fp) { if (err) snprintf(err, errsize, "%s: cannot open", path); return LCE_ERR_IO; }
     if (fread(mg, 1, 8, fp) != 8 || memcmp(mg, lce__tsm_magic, 8) || fread(hi, sizeof hi, 1, fp) != 1 ||
         fread(hd, sizeof hd, 1, fp) != 1) why = "not a smooth-table file (bad magic or truncated header)";
     else if (hi[0] != LCE__TSM_VERSION) why = "unsupported version";
-    if (why) { fclose(fp); if (err) snprintf(err, errlen, "%s: %s", path, why); return LCE_ERR_FORMAT; }
+    if (why) { fclose(fp); if (err) snprintf(err, errsize, "%s: %s", path, why); return LCE_ERR_FORMAT; }
     for (a = 0; a < 4; a++) n[a] = (int)hi[2 + a];
     r = lce__tsm_alloc(&s, n, hd[5] == 2.0 ? 2 : 3);
-    if (r != LCE_OK) { fclose(fp); if (err) snprintf(err, errlen, "%s: bad grid or no memory", path); return r == LCE_ERR_ARGS ? LCE_ERR_FORMAT : r; }
+    if (r != LCE_OK) { fclose(fp); if (err) snprintf(err, errsize, "%s: bad grid or no memory", path); return r == LCE_ERR_ARGS ? LCE_ERR_FORMAT : r; }
     nc = (long)s->N[0] * s->N[1] * s->N[2] * s->N[3];
     if (fread(s->c, sizeof(double), (size_t)nc, fp) != (size_t)nc || fread(&hf, 8, 1, fp) != 1) why = "truncated";
     fclose(fp);
@@ -5658,7 +5658,7 @@ LCEDEF lce_result lce_tab_smooth_load(lce_tab_smooth_t **out, const char *path, 
         if (in.order != s->order || in.mu != s->mu || in.lambda_s != s->ls || in.alpha != s->alpha || in.l3_max != s->l3max)
             why = "parameters differ from the table's";
     }
-    if (why) { lce_tab_smooth_free(s); if (err) snprintf(err, errlen, "%s: %s", path, why); return LCE_ERR_FORMAT; }
+    if (why) { lce_tab_smooth_free(s); if (err) snprintf(err, errsize, "%s: %s", path, why); return LCE_ERR_FORMAT; }
     lce__tsm_box(s);
     *out = s;
     return LCE_OK;

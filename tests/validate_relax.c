@@ -161,6 +161,7 @@ int main(int argc, char **argv)
         printf("%s\n(build it with: bin/lce-relax --lambda-s 2 --alpha 0.05 -o %s)\n0 passed, 1 failed\n", err, p2);
         return 1;
     }
+    lce_tab_set_interp(t2, LCE_TAB_CUBIC); /* this validates the cubic route (validate_smooth: the smooth one) */
     lce_tab_get_info(t2, &in);
     printf("R2 table %s: grid %d x %d x %d x %d, lambda_s %g, alpha %g, l3_max %g, %s\n", p2, in.n[0], in.n[1],
            in.n[2], in.n[3], in.lambda_s, in.alpha, in.l3_max, in.complete ? "complete" : "INCOMPLETE");
