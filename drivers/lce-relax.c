@@ -126,14 +126,7 @@ typedef struct ck_rec {
     uint64_t sum;
 } ck_rec;
 
-static uint64_t fnv(const void *d, size_t n)
-{
-    const unsigned char *p = (const unsigned char *)d;
-    uint64_t h = 0xCBF29CE484222325ull;
-    size_t i;
-    for (i = 0; i < n; i++) { h ^= p[i]; h *= 0x100000001B3ull; }
-    return h;
-}
+static uint64_t fnv(const void *d, size_t n) { return lce_fnv1a(LCE_FNV1A_INIT, d, n); }
 
 typedef struct ck_hdr {
     char magic[8];
