@@ -224,7 +224,11 @@ static int monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
             double rate = (lr - R->prog_lres) / (double)(fem->steps - R->prog_step), rem;
             sps = (double)(fem->steps - R->prog_step) / (t - R->t_last_prog);
             rem = (double)(R->sc.max_steps - fem->steps);
-            if (rate < 0) {
+            if (R->method == LCE_FEM_STATIC && fem->static_state && fem->static_state->eta_evals >= 0) {
+                /* the static solver's own estimate (linear convergence of its best residual),
+                   in evaluations, which are its steps */
+                if (fem->static_state->eta_evals < rem) rem = fem->static_state->eta_evals;
+            } else if (rate < 0) {
                 double need = (lr - log(R->sc.ftol)) / -rate;
                 if (need < rem) rem = need > 0 ? need : 0;
             }
