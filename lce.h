@@ -755,7 +755,7 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
                                 const lce_fem_solve_options_t *opts, lce_fem_stats_t *stats);
 
 typedef enum lce_fem_static_method {
-    LCE_FEM_STATIC_LBFGS = 0,   /* L-BFGS, diagonal-preconditioned, line search (default) */
+    LCE_FEM_STATIC_LBFGS = 0,   /* L-BFGS, preconditioned (precond), line search (default) */
     LCE_FEM_STATIC_CG = 1,      /* nonlinear CG (Polak-Ribiere+), same preconditioner and line search */
     LCE_FEM_STATIC_FIRE2 = 2,   /* FIRE 2.0 (Guenole et al. 2020) on the lumped masses */
     LCE_FEM_STATIC_NEWTON = 3   /* truncated Newton: PCG on H d = -g, H v by force differences */
