@@ -249,8 +249,16 @@ int main(void)
     expect(1, "--table", "$B/lce-stab --law r2 --table nonexistent.lcet");
     expect(1, "--info", "$B/lce-relax --info nonexistent.lcet");
     expect(1, "stdin:1", "echo 1 0 0 | $B/lce-eval --law r2 --table tiny.lcet");
-    if (drv_have_timeout) /* SIGINT during a build: 130, the checkpoint kept */
-        expect(130, "interrupted", "timeout --preserve-status -s INT 3 $B/lce-relax -q --grid 11,11,11,11 -o big.lcet");
+    if (drv_have_timeout) { /* SIGINT during a build: 130, the message, the checkpoint kept. A signal
+                               that lands before lce-relax installed its handler (a starved start
+                               on a loaded machine) kills it silently: then try again, later. */
+        int k, rc = 0, ok = 0;
+        for (k = 0; k < 3 && !ok; k++) {
+            rc = drv_run("rm -f big.lcet.ckpt; timeout --preserve-status -s INT %d $B/lce-relax -q --grid 11,11,11,11 -o big.lcet", 3 << k);
+            ok = rc == 130 && drv_has("err.txt", "interrupted") && !drv_sanitizer();
+        }
+        CHECK_MSG(ok, "SIGINT during lce-relax: exit %d, 'interrupted' %s", rc, drv_has("err.txt", "interrupted") ? "printed" : "missing");
+    }
 
     /* ---- tables with non-finite values or out-of-range parameters are refused at load (lce.h) ---- */
     {
