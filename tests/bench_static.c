@@ -160,7 +160,7 @@ int main(int argc, char **argv)
         int i;
         m.bulk = 100;
         lce_fem_create(&fem, &o);
-        if (lce_fem_load(ck, &fem, NULL, 0, NULL) != LCE_OK) {
+        if (lce_fem_load(&fem, ck, NULL, 0, NULL) != LCE_OK) {
             lce_rng_t rng;
             run_t R;
             lce_rng_seed(&rng, 4);
@@ -171,7 +171,7 @@ int main(int argc, char **argv)
             m.lambda_s = 2.40;
             R = solve(&fem, &m, 0, 1e-10, 100000);
             row("    prep: lbfgs at 2.40", 0, R, NULL);
-            lce_fem_save(ck, &fem, NULL, 0);
+            lce_fem_save(&fem, ck, NULL, 0);
         }
         lce_fem_height(&fem, hg);
         for (i = 0; i < fem.nx; i++) { if (hg[i] < mn) mn = hg[i]; if (hg[i] > mx) mx = hg[i]; }

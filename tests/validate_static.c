@@ -168,7 +168,7 @@ static void eta(void)
         long total = 0;
         m.bulk = 100; m.lambda_s = q ? 2.45 : 2.2;
         lce_fem_create(&fem, q ? &ob : &oa);
-        if (q && lce_fem_load("build/bench_static_b240.ckpt", &fem, NULL, 0, NULL) != LCE_OK) {
+        if (q && lce_fem_load(&fem, "build/bench_static_b240.ckpt", NULL, 0, NULL) != LCE_OK) {
             printf("   %s: skipped (run make bench first: it writes the 2.40 state)\n", name[q]);
             lce_fem_free(&fem);
             continue;
