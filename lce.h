@@ -8354,6 +8354,8 @@ LCEDEF lce_result lce_fem_write_vtk(const char *path, lce_fem_t *fem, const lce_
     W = (double *)LCE_MALLOC(fem->ntets * sizeof(double));
     if (hasdir) dir = (double *)LCE_MALLOC(3 * fem->ntets * sizeof(double));
     if (!pt || !cells || !cf || !J || !W || (hasdir && !dir)) { r = LCE_ERR_NOMEM; goto done; }
+    memset(cf, 0, 3 * (size_t)(fem->ntets > np ? fem->ntets : np) * sizeof(float)); /* (quiets a false
+                                                        maybe-uninitialized warning of gcc with sanitizers) */
     (void)lce_fem_element_fields(fem, m, J, W, dir); /* a failed element keeps its NaN fields: the
                                                         mesh of a failed state is still written */
     if ((r = lce__file_begin(&out, path, "wb")) != LCE_OK) goto done;
