@@ -3896,7 +3896,7 @@ LCEDEF lce_result lce_tab_eval(const lce_table_t *t, const double n0[3], const d
     lce_result r;
     if (!t || !F) return LCE_ERR_ARGS;
     if (t->cubic == LCE_TAB_SMOOTH) { /* W, P from the spline; a microstructure from the nearest node */
-        r = lce_tab_smooth_eval(t->smooth, n0, F, W, P);
+        r = (W || P) ? lce_tab_smooth_eval(t->smooth, n0, F, W, P) : LCE_OK;
         if (r != LCE_OK || !micro) return r;
         r = lce_inv_decompose(F, n0, v, L, R1, R2);
         if (r != LCE_OK) return r;
@@ -6884,6 +6884,20 @@ LCEDEF void lce_fem_solver_reset(lce_fem_t *fem)
    failed element (LCE_ERR_INVERTED / LCE_ERR_NAN: u is stepped back to the last good state,
    fem->fail names the element). Deterministic: the same state gives the same result, so an
    interrupted and resumed run (via lce_fem_save / lce_fem_load) equals an uninterrupted one. */
+/* the static solver's state of fem, created with the default options on first use */
+static lce_result lce__fem_static_state(lce_fem_t *fem)
+{
+    lce_result r;
+    if (fem->static_state) return LCE_OK;
+    fem->static_state = (struct lce_fem_static *)LCE_MALLOC(sizeof(lce_fem_static_t));
+    if (!fem->static_state) return LCE_ERR_NOMEM;
+    if ((r = lce_fem_static_create(fem->static_state, fem, NULL)) != LCE_OK) {
+        LCE_FREE(fem->static_state);
+        fem->static_state = NULL;
+    }
+    return r;
+}
+
 LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
                                 const lce_fem_solve_options_t *opts, lce_fem_stats_t *st)
 {
@@ -6895,14 +6909,7 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
     lce_result r;
     if (o.method == LCE_FEM_STATIC) {
         long ev = 0;
-        if (!fem->static_state) {
-            lce_result rs;
-            fem->static_state = (struct lce_fem_static *)LCE_MALLOC(sizeof(lce_fem_static_t));
-            if (!fem->static_state) return LCE_ERR_NOMEM;
-            if ((rs = lce_fem_static_create(fem->static_state, fem, NULL)) != LCE_OK) {
-                LCE_FREE(fem->static_state); fem->static_state = NULL; return rs;
-            }
-        }
+        if ((r = lce__fem_static_state(fem)) != LCE_OK) return r;
         r = lce_fem_minimize(fem, m, &o, NULL, fem->static_state, st, &ev);
         if (st) st->evals = ev;
         return r;
@@ -8488,13 +8495,8 @@ LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, 
     }
     if (!lce__le_read(fp, &hf, 8, 1, NULL) || hf != h) goto done;
     if (ns > 0) {
-        if (!fem->static_state) {
-            fem->static_state = (struct lce_fem_static *)LCE_MALLOC(sizeof(lce_fem_static_t));
-            if (!fem->static_state) { r = LCE_ERR_NOMEM; goto done; }
-            if (lce_fem_static_create(fem->static_state, fem, NULL) != LCE_OK) {
-                LCE_FREE(fem->static_state); fem->static_state = NULL; r = LCE_ERR_NOMEM; goto done;
-            }
-        }
+        if ((r = lce__fem_static_state(fem)) != LCE_OK) goto done;
+        r = LCE_ERR_FORMAT;
         if (lce_fem_static_unpack(fem->static_state, sbuf, (long)ns) != LCE_OK) goto done;
     } else if (fem->static_state) lce_fem_static_reset(fem->static_state);
     memcpy(fem->u, u, n3 * sizeof(double));
