@@ -83,7 +83,7 @@ run: all
 # W_R2 tables of Table S1 (lambda_s,alpha), each seeded by its W_R1 table; cached in tables/
 # (not committed: 8.5 MB each); the shipped default (2, 0.05) is copied from data/.
 TABLE_CELLS = 1.44,0.05 1.71,0.05 2,0.05 2.15,0.05 2.15,0.15 2.15,0.3
-tables: bin/lce-relax
+tables: bin/lce-relax bin/lce-smooth
 	@mkdir -p tables
 	@for c in $(TABLE_CELLS); do ls=$${c%,*}; a=$${c#*,}; n=tables/r2_ls$${ls}_a$${a}.lcet; \
 	  if [ -f $$n ]; then echo "$$n: cached"; continue; fi; \
@@ -93,6 +93,13 @@ tables: bin/lce-relax
 	  ./bin/lce-relax -q --lambda-s $$ls --alpha $$a --seed-table tables/r1_ls$${ls}_a$${a}.lcet -o $$n || exit 1; \
 	  echo "$$n: built in $$(( $$(date +%s) - s )) s" | tee -a tables/build.log; \
 	  ./bin/lce-relax --info $$n >> tables/build.log || exit 1; \
+	done
+	@for c in $(TABLE_CELLS); do ls=$${c%,*}; a=$${c#*,}; n=tables/r2_ls$${ls}_a$${a}; \
+	  if [ -f $$n.lces ]; then echo "$$n.lces: cached"; continue; fi; \
+	  if [ "$$c" = "2,0.05" ]; then cp data/r2_ls2_a0.05.lces $$n.lces; echo "$$n.lces: copied from data/"; continue; fi; \
+	  s=$$(date +%s); \
+	  ./bin/lce-smooth -q $$n.lcet -o $$n.lces > $$n.fit.log 2>&1 || { cat $$n.fit.log; exit 1; }; \
+	  echo "$$n.lces: fitted in $$(( $$(date +%s) - s )) s; $$(grep -h 'residuals' $$n.fit.log)" | tee -a tables/build.log; \
 	done
 
 # install: the header (the whole library), the four drivers and a pkg-config file

@@ -654,6 +654,9 @@ typedef struct lce_fem_mesh_options {
     int clamp_top;   /* 1: the top face z = 0 is clamped too; default 0 (free) */
     int split;       /* lce_fem_split; default LCE_FEM_SPLIT_MIRRORED */
     int volumetric;  /* lce_fem_volumetric; default LCE_FEM_VOL_NODAL */
+    double vol_element; /* nodal mode: fraction beta of the bulk term evaluated per element, the rest
+                           on nodal volumes, in [0, 1]; default 0 (the paper's). Suppresses the
+                           element-volume modes nodal averaging leaves free (section 8.2) */
 } lce_fem_mesh_options_t;
 
 typedef struct lce_fem_failure {
@@ -668,6 +671,7 @@ typedef struct lce_fem {
     int nx, ny, nz;          /* nodes per direction */
     double L[3], h[3];       /* slab size, node spacing */
     int clamp_top, split, volumetric;
+    double vol_element;      /* beta of lce_fem_mesh_options_t */
     long nnodes, ncells, ntets;
     double Fbar[9];          /* macroscopic deformation, x = Fbar X + u; default I */
     double *u, *v, *f;       /* 3 nnodes each: displacement, velocity, last force */
@@ -692,7 +696,7 @@ typedef struct lce_fem {
 
 LCEDEF lce_fem_mesh_options_t lce_fem_mesh_options_default(void);
 /* lce_fem_create: allocate the mesh, u = v = 0, Fbar = I. LCE_ERR_ARGS for sizes <= 0, nx or
-   ny < 1, nz < 2; LCE_ERR_NOMEM. */
+   ny < 1, nz < 2, vol_element outside [0, 1]; LCE_ERR_NOMEM. */
 LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_options_t *opts);
 LCEDEF void lce_fem_free(lce_fem_t *fem);
 LCEDEF long lce_fem_node(const lce_fem_t *fem, int i, int j, int k);  /* indices wrap in i, j */
@@ -5771,6 +5775,19 @@ LCEDEF lce_result lce_tab_smooth_material(lce_material_t *m, const lce_tab_smoot
      LCE_FEM_VOL_ELEMENT (B/2 (J-1)^2 per tet) the B = 100 mu slab locks: the plane-strain
      crease mesh 40x1x21 stays flat up to lambda_s = 3.1, while the nodal form creases at ~2.3
      (Biot: 2.24). Homogeneous states, patch tests and energies of uniform F are identical.
+   ELEMENT-VOLUME MODES (vol_element = beta). Nodal averaging leaves the element volumes free as
+     long as their nodal means stay at 1: fields of element J that alternate from tet to tet
+     cost no bulk energy. For NH the isochoric stiffness mu resists them; the relaxed laws have
+     none along their soft directions, so a patterned W_R2 slab fills with them (15x31x11 cell,
+     f = 1: element J 0.61 .. 1.59 while nodal J stays within 0.996 .. 1.003), the Hessian is
+     singular along them and the static solver stalls (residual ~1e-3 after 20,000 evaluations,
+     energy still falling). They also lower the energy: E/V 1.574593 against 1.576598 with
+     beta = 0.02 (the flat state: 1.579557). With beta > 0 a fraction beta of B/2 (J-1)^2 is per
+     element, the rest nodal: E_vol = (1 - beta) sum_n V0_n B/2 (J_n - 1)^2 + beta sum_t V0 B/2
+     (J_t - 1)^2, pressure B ((1 - beta)(mean J_n - 1) + beta (J_t - 1)). beta B = 2 mu (beta =
+     0.02) is the stiffness of a soft NH element: no locking, and the same cell converges to
+     residual 1e-9 in 8000 evaluations (element J 0.85 .. 1.16). Default 0 (the paper's form,
+     bitwise the former results); docs/VALIDATION.md has the measurements.
    PARALLEL ASSEMBLY. Rows of cuboids (fixed j, k) are coloured by (k mod 2, j mod 2; a third
      y-colour for the last row when ny is odd); rows of one colour share no node, a row is
      done by one thread in order of i, and the colours are done in a fixed order. Every nodal
@@ -5813,6 +5830,7 @@ LCEDEF lce_fem_mesh_options_t lce_fem_mesh_options_default(void)
     o.clamp_top = 0;
     o.split = LCE_FEM_SPLIT_MIRRORED;
     o.volumetric = LCE_FEM_VOL_NODAL;
+    o.vol_element = 0;
     return o;
 }
 
@@ -5882,6 +5900,7 @@ LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_options_t *o
     memset(fem, 0, sizeof *fem);
     for (a = 0; a < 3; a++) if (!(o->L[a] > 0) || !(o->L[a] < 1e300)) return LCE_ERR_ARGS;
     if (o->n[0] < 1 || o->n[1] < 1 || o->n[2] < 2) return LCE_ERR_ARGS;
+    if (!(o->vol_element >= 0 && o->vol_element <= 1)) return LCE_ERR_ARGS;
     if ((double)o->n[0] * o->n[1] * o->n[2] > 2e8) return LCE_ERR_ARGS;
     fem->nx = o->n[0]; fem->ny = o->n[1]; fem->nz = o->n[2];
     for (a = 0; a < 3; a++) fem->L[a] = o->L[a];
@@ -5889,6 +5908,7 @@ LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_options_t *o
     fem->clamp_top = o->clamp_top ? 1 : 0;
     fem->split = o->split == LCE_FEM_SPLIT_KUHN ? LCE_FEM_SPLIT_KUHN : LCE_FEM_SPLIT_MIRRORED;
     fem->volumetric = o->volumetric == LCE_FEM_VOL_ELEMENT ? LCE_FEM_VOL_ELEMENT : LCE_FEM_VOL_NODAL;
+    fem->vol_element = o->vol_element;
     fem->nnodes = (long)fem->nx * fem->ny * fem->nz;
     fem->ncells = (long)fem->nx * fem->ny * (fem->nz - 1);
     fem->ntets = 6 * fem->ncells;
@@ -5969,6 +5989,8 @@ typedef struct lce__fem_law {
     double mu, B, a, b, n0[3]; /* G = a I + b n0 n0 = Ls^-2 */
     int diag;              /* n0 along a coordinate axis: G = diag(g) */
     int nodal;             /* volumetric term from nodal-averaged J (LCE_FEM_VOL_NODAL) */
+    double be, bn, wel;    /* nodal mode: element fraction beta, (1 - beta) B, weight of the element
+                              term B/2 (J-1)^2 (beta; 1 in element mode) */
     int ni;                /* inlined W_NI kernel (law NI, bulk > 0) */
     double ls, alpha, f, apa; /* W_NI: lambda_s, alpha, mixture f, a + alpha = ls^-3 - 1 + alpha */
     const double *Jn;      /* nodal J = V_node / V0_node (nodal mode) */
@@ -5984,6 +6006,9 @@ static void lce__fem_law_setup(lce__fem_law *K, const lce_material_t *m, const l
     K->m = m;
     K->B = m->bulk;
     K->nodal = fem->volumetric == LCE_FEM_VOL_NODAL && m->bulk > 0;
+    K->be = K->nodal ? fem->vol_element : 0.0;
+    K->bn = (1.0 - K->be) * m->bulk;
+    K->wel = K->nodal ? K->be : 1.0;
     K->Jn = fem->Jn;
     if (m->law == LCE_LAW_NI && m->bulk > 0 && !lce__fem_generic_only) {
         double nn = lce_v3_norm(m->n0);
@@ -6140,10 +6165,10 @@ LCE__FEM_INLINE void lce__fem_ni_2(lce__fem_ni_st *S)
     }
 }
 
-/* phase 3: W (isochoric part; plus B/2 (J-1)^2 when Jmode_el) and P with the pressure
-   B (J - 1) (element) or B (Ja - 1) (nodal). Returns 0 or 2 (non-finite W). */
-LCE__FEM_INLINE int lce__fem_ni_3(const lce__fem_law *K, const lce__fem_ni_st *S, int Jmode_el,
-                                  double Ja, double *Wout, double *P)
+/* phase 3: W (isochoric part; plus wel B/2 (J-1)^2) and P with the pressure B (J - 1)
+   (element), B (Ja - 1) (nodal) or their mixture (1 - beta, beta). Returns 0 or 2 (non-finite W). */
+LCE__FEM_INLINE int lce__fem_ni_3(const lce__fem_law *K, const lce__fem_ni_st *S, double Ja,
+                                  double *Wout, double *P)
 {
     const double *F = S->F, *u = S->u, *n0 = K->n0, c = S->c, c2 = c * c, J = S->J;
     double g[3], Ftu[3], Pb[9], W, pf, sc;
@@ -6172,9 +6197,10 @@ LCE__FEM_INLINE int lce__fem_ni_3(const lce__fem_law *K, const lce__fem_ni_st *S
         pf *= c * (1.0 / 3.0); /* (Pb : Fb) / 3 */
     }
     /* SI (S3): P = c Pb + (B p - (Pb:Fb)/3 c^3) cof F, p = J - 1 (element) or Ja - 1 (nodal) */
-    sc = K->B * (Jmode_el ? J - 1.0 : Ja - 1.0) - pf * c2 * c;
+    sc = K->B * (!K->nodal ? J - 1.0 : K->be == 0 ? Ja - 1.0 : (1.0 - K->be) * (Ja - 1.0) + K->be * (J - 1.0))
+         - pf * c2 * c;
     for (q = 0; q < 9; q++) P[q] = c * Pb[q] + sc * S->C[q];
-    if (Jmode_el) W += 0.5 * K->B * (J - 1) * (J - 1);
+    if (K->wel != 0) W += 0.5 * K->wel * K->B * (J - 1) * (J - 1);
     *Wout = W;
     if (!(W - W == 0)) return 2;
     return 0;
@@ -6316,10 +6342,11 @@ LCE__FEM_INLINE int lce__fem_cell_nh(const lce__fem_law *K, const double U[8][3]
         for (p = 0; p < 6; p++) {
             const int *cc = lce__fem_lc[p];
             const double c = cj[p], Jm = J[p] - 1.0;
-            const double Jp = K->nodal ? 0.25 * (j07 + JL[cc[1]] + JL[cc[2]]) - 1.0 : Jm;
+            const double Jn = 0.25 * (j07 + JL[cc[1]] + JL[cc[2]]) - 1.0;
+            const double Jp = !K->nodal ? Jm : K->be == 0 ? Jn : (1.0 - K->be) * Jn + K->be * Jm;
             c2[p] = K->mu * c * c;
             sc[p] = K->B * Jp - c2[p] * I1[p] * (c * c * c) * (1.0 / 3.0);
-            Es += 0.5 * c2[p] * I1[p] + (K->nodal ? 0.0 : 0.5 * K->B * Jm * Jm);
+            Es += 0.5 * c2[p] * I1[p] + (K->wel == 0 ? 0.0 : 0.5 * K->wel * K->B * Jm * Jm);
         }
         *E += V0 * Es;
         if (!Fc) return -1;
@@ -6412,11 +6439,12 @@ static int lce__fem_pair_nh(const lce_fem_t *fem, const lce__fem_law *K, const d
     for (p = 0; p < 6; p++) {
         const int *cc = lce__fem_lc[p];
         const lce__v2 c = cj[p], Jm = J[p] - 1.0;
-        const lce__v2 Jp = K->nodal ? 0.25 * (j07 + JL[cc[1]] + JL[cc[2]]) - 1.0 : Jm;
+        const lce__v2 Jn = 0.25 * (j07 + JL[cc[1]] + JL[cc[2]]) - 1.0;
+        const lce__v2 Jp = !K->nodal ? Jm : K->be == 0 ? Jn : (1.0 - K->be) * Jn + K->be * Jm;
         c2[p] = K->mu * c * c;
         sc[p] = K->B * Jp - c2[p] * I1[p] * (c * c * c) * (1.0 / 3.0);
-        if (K->nodal) Es += 0.5 * c2[p] * I1[p] + 0.0;
-        else Es += 0.5 * c2[p] * I1[p] + 0.5 * K->B * Jm * Jm;
+        if (K->wel == 0) Es += 0.5 * c2[p] * I1[p] + 0.0;
+        else Es += 0.5 * c2[p] * I1[p] + 0.5 * K->wel * K->B * Jm * Jm;
     }
     if (!(Es[0] - Es[0] == 0) || !(Es[1] - Es[1] == 0)) return 0;
     *E += V0 * Es[0];
@@ -6465,7 +6493,7 @@ static int lce__fem_cell_ni(const lce__fem_law *K, const double U[8][3], const d
         const int *cc = lce__fem_lc[p];
         const double Ja = K->nodal ? 0.25 * (JL[0] + JL[cc[1]] + JL[cc[2]] + JL[7]) : 0.0;
         double W = 0, P[9];
-        if (lce__fem_ni_3(K, &S[p], !K->nodal, Ja, &W, P)) { *Jbad = S[p].J; *why = 2; return p; }
+        if (lce__fem_ni_3(K, &S[p], Ja, &W, P)) { *Jbad = S[p].J; *why = 2; return p; }
         *E += V0 * W;
         if (!Fc) continue;
         for (d = 0; d < 3; d++) {
@@ -6505,14 +6533,15 @@ static int lce__fem_cell_law(const lce__fem_law *K, const double U[8][3], const 
             return p;
         }
         if (K->nodal) {
-            /* swap the element's B/2 (J-1)^2 for the nodal one: W - B/2 (J-1)^2, P + B (Ja - J) cof F */
+            /* swap (1 - beta) of the element's B/2 (J-1)^2 for the nodal one:
+               W - (1 - beta) B/2 (J-1)^2, P + (1 - beta) B (Ja - J) cof F */
             double Cf[9], Ja = 0.25 * (JL[cc[0]] + JL[cc[1]] + JL[cc[2]] + JL[cc[3]]);
             J = lce_m3_det(F);
-            W -= 0.5 * K->B * (J - 1) * (J - 1);
+            W -= 0.5 * K->bn * (J - 1) * (J - 1);
             if (Fc) {
                 int q2;
                 lce_m3_cof(Cf, F);
-                for (q2 = 0; q2 < 9; q2++) P[q2] += K->B * (Ja - J) * Cf[q2];
+                for (q2 = 0; q2 < 9; q2++) P[q2] += K->bn * (Ja - J) * Cf[q2];
             }
         }
         *E += V0 * W;
@@ -6737,7 +6766,7 @@ LCEDEF lce_result lce_fem_forces(lce_fem_t *fem, const lce_material_t *m, const 
         if (K.nodal) {
             /* SI (S3) with the bulk term on nodal volumes (Tallinen et al.'s averaged nodal
                volume change: one volume constraint per node, so no volumetric locking):
-               E_vol = sum_n V0_n B/2 (J_n - 1)^2, J_n = V_n / V0_n */
+               E_vol = (1 - beta) sum_n V0_n B/2 (J_n - 1)^2, J_n = V_n / V0_n (beta = vol_element) */
             for (c = 0; c < fem->ncolours; c++) {
                 if (fem->colour_start[c] == fem->colour_start[c + 1]) continue; /* no barrier */
 #ifdef _OPENMP
@@ -6764,7 +6793,7 @@ LCEDEF lce_result lce_fem_forces(lce_fem_t *fem, const lce_material_t *m, const 
         /* node sum in node order: independent of the thread count */
         double Ev = 0;
         for (a = 0; a < fem->nnodes; a++) Ev += fem->mass[a] * (fem->Jn[a] - 1) * (fem->Jn[a] - 1);
-        Et += 0.5 * K.B * Ev;
+        Et += 0.5 * K.bn * Ev;
     }
     for (r = 0; r < fem->nrows; r++) {
         Et += fem->row_E[r];
@@ -8441,7 +8470,7 @@ LCEDEF lce_result lce_fem_save(const lce_fem_t *fem, const char *path, const dou
     hdr[0] = fem->nx; hdr[1] = fem->ny; hdr[2] = fem->nz; hdr[3] = fem->clamp_top;
     hdr[4] = fem->split | (fem->volumetric << 4); hdr[5] = nextra;
     sd[0] = (double)fem->steps; sd[1] = fem->fire_dt; sd[2] = fem->fire_alpha;
-    sd[3] = (double)fem->fire_npos; sd[4] = fem->last_dt; sd[5] = 0;
+    sd[3] = (double)fem->fire_npos; sd[4] = fem->last_dt; sd[5] = fem->vol_element;
     ok = ok && fwrite(LCE__FEM_MAGIC, 1, 8, fp) == 8;
     ok = ok && lce__le_write(fp, hdr, 4, 6, &h);
     ok = ok && lce__le_write(fp, fem->L, 8, 3, &h);
@@ -8482,6 +8511,7 @@ LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, 
     if (!lce__le_read(fp, L, 8, 3, &h)) goto done;
     for (a = 0; a < 3; a++) if (fabs(L[a] - fem->L[a]) > 1e-12 * fem->L[a]) goto done;
     if (!lce__le_read(fp, Fb, 8, 9, &h) || !lce__le_read(fp, sd, 8, 6, &h)) goto done;
+    if (sd[5] != fem->vol_element) goto done; /* another volumetric discretisation */
     ex = (double *)LCE_MALLOC((hdr[5] + 1) * sizeof(double));
     u = (double *)LCE_MALLOC(n3 * sizeof(double));
     v = (double *)LCE_MALLOC(n3 * sizeof(double));

@@ -781,10 +781,12 @@ static int fem_main(run *R, int argc, char **argv)
     if (R->sc.log) {
         R->log = fopen(outp(R, ".log"), resume ? "a" : "w");
         if (!R->log) { write_fail(R); return CLI_FAIL; }
-        fprintf(R->log, "# lce-fem %s %s: law %s mu %g bulk %g alpha %g f %g, mesh %dx%dx%d (%ld tets), %s top, solver %s\n",
+        fprintf(R->log, "# lce-fem %s %s: law %s mu %g bulk %g alpha %g f %g, mesh %dx%dx%d (%ld tets), %s top, solver %s, volumetric %s",
                 resume ? "resume" : "run", R->scene_path, lce_law_name(R->mat.law), R->mat.mu, R->mat.bulk,
                 R->mat.alpha, R->mat.f, R->fem.nx, R->fem.ny, R->fem.nz, R->fem.ntets,
-                R->fem.clamp_top ? "clamped" : "free", choice_name(ch_solver, R->sc.solver));
+                R->fem.clamp_top ? "clamped" : "free", choice_name(ch_solver, R->sc.solver), choice_name(ch_vol, R->sc.volumetric));
+        if (R->fem.vol_element > 0) fprintf(R->log, " (element fraction %g)", R->fem.vol_element);
+        fputc('\n', R->log);
         fprintf(R->log, "# trace:  stage %s step energy kinetic max_force/(mu h^2) amplitude/thickness\n", param_name(R));
     }
     signal(SIGINT, on_sigint);

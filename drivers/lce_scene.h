@@ -24,6 +24,7 @@ typedef struct scene {
     double L[3];
     int n[3];
     int top, split, volumetric;
+    double vol_element;
     int law;
     double mu, bulk, lambda_s, alpha, f, n0[3];
     char table[PATH_MAX_SCENE];
@@ -99,6 +100,7 @@ static const key_t keys[] = {
     K("top", top, T_ENUM, "free", NULL, 0, 0, 0, ch_top, "top face z = 0 (the bottom z = -Lz is always clamped)"),
     K("split", split, T_ENUM, "mirrored", NULL, 0, 0, 0, ch_split, "tet split: mirrored (alternating Kuhn, no +-theta bias) or kuhn (biased)"),
     K("volumetric", volumetric, T_ENUM, "nodal", NULL, 0, 0, 0, ch_vol, "bulk term on nodal-averaged J (no locking) or per element (locks)"),
+    K("vol_element", vol_element, T_DBL, "0", NULL, 0, 1, 0, NULL, "nodal: fraction beta of B/2 (J-1)^2 per element (0.02 makes relaxed-law solves well posed)"),
     K("law", law, T_ENUM, NULL, "(required)", 0, 0, 0, ch_law, "energy; r1, r2 are relaxed W_NI from a table (lce-relax)"),
     K("mu", mu, T_DBL, "1", NULL, LMIN, LMAX, 0, NULL, "shear modulus [stress]"),
     K("bulk", bulk, T_DBL, NULL, "100 mu", LMIN, LMAX, 0, NULL, "bulk modulus B of the wrapper W(F J^-1/3) + B/2 (J-1)^2 [stress]"),
@@ -344,6 +346,8 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
         SCENE_ERR(given(s, "damping"), "damping has no effect with solver = %s", s->solver == LCE_FEM_FIRE ? "fire" : "static");
     if (s->solver == LCE_FEM_STATIC && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = static");
     if (s->solver == LCE_FEM_DAMPED && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = damped");
+    if (s->volumetric == LCE_FEM_VOL_ELEMENT && s->vol_element > 0)
+        SCENE_ERR(given(s, "vol_element"), "vol_element has no effect with volumetric = element (all of the bulk term is per element)");
     if (!s->checkpoint && given(s, "checkpoint_every")) SCENE_ERR(given(s, "checkpoint_every"), "checkpoint_every has no effect with checkpoint = 0");
     if (!s->log && given(s, "log_every")) SCENE_ERR(given(s, "log_every"), "log_every has no effect with log = 0");
     if (!s->out[0]) {
@@ -442,6 +446,7 @@ SCENE_MAYBE_UNUSED static lce_fem_mesh_options_t scene_mesh_options(const scene_
     int a;
     for (a = 0; a < 3; a++) { o.L[a] = s->L[a]; o.n[a] = s->n[a]; }
     o.clamp_top = s->top; o.split = s->split; o.volumetric = s->volumetric;
+    o.vol_element = s->vol_element;
     return o;
 }
 /* the material of a parsed scene without its table (law, mu, bulk, lambda_s, alpha, f, n0) */

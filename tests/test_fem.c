@@ -90,6 +90,9 @@ static void test_mesh(int nx, int ny, int nz, int split)
     lce_fem_free(&fem);
 }
 
+/* element fraction of the nodal bulk term (vol_element) for the kernel tests below */
+static double g_beta = 0;
+
 /* ---- forces = -dE/du by central differences; inlined NH kernel = lce_law_pk1 path ------- */
 static void test_fd(lce_material_t m, int volumetric, const char *name)
 {
@@ -100,6 +103,7 @@ static void test_fd(lce_material_t m, int volumetric, const char *name)
     long a;
     int q;
     o.volumetric = volumetric;
+    if (volumetric == LCE_FEM_VOL_NODAL) o.vol_element = g_beta;
     lce_fem_create(&fem, &o);
     lce_rng_seed(&rng, 7);
     lce_fem_perturb(&fem, 0.01, &rng);
@@ -119,6 +123,74 @@ static void test_fd(lce_material_t m, int volumetric, const char *name)
     lce_fem_free(&fem);
 }
 
+/* vol_element: beta = 1 in nodal mode is the element form (energy and forces, every kernel);
+   0 < beta < 1 lies between them on a non-uniform state and changes nothing on a uniform F;
+   out of [0, 1] is refused */
+static void test_vol_element(void)
+{
+    int law, b;
+    for (law = 0; law < 3; law++) {
+        lce_material_t m = nhs(1.7);
+        double E[3], Eu[2], *f[3];
+        long a;
+        int k;
+        if (law == 1) { m = lce_material_default(LCE_LAW_NI); m.bulk = 100; m.lambda_s = 1.8; m.alpha = 0.05; m.f = 0.7; }
+        for (b = 0; b < 3; b++) {
+            lce_fem_mesh_options_t o = mesh(0.5, 0.4, 0.3, 6, 5, 4);
+            lce_fem_t fem;
+            lce_rng_t rng;
+            o.volumetric = b == 2 ? LCE_FEM_VOL_ELEMENT : LCE_FEM_VOL_NODAL;
+            o.vol_element = b == 0 ? 1.0 : b == 1 ? 0.3 : 0.0;
+            lce__fem_generic_only = law == 2;
+            lce_fem_create(&fem, &o);
+            if (b < 2) {   /* uniform F: nodal J = element J, the fraction cannot matter */
+                double E0;
+                fem.Fbar[0] = 1.1; fem.Fbar[4] = 0.95; fem.Fbar[1] = 0.05;
+                lce_fem_forces(&fem, &m, fem.u, NULL, &Eu[b]);
+                o.vol_element = 0; lce_fem_free(&fem); lce_fem_create(&fem, &o);
+                fem.Fbar[0] = 1.1; fem.Fbar[4] = 0.95; fem.Fbar[1] = 0.05;
+                lce_fem_forces(&fem, &m, fem.u, NULL, &E0);
+                CHECK_NEAR(Eu[b], E0, 1e-13, 0);
+                o.vol_element = b == 0 ? 1.0 : 0.3; lce_fem_free(&fem); lce_fem_create(&fem, &o);
+            }
+            lce_rng_seed(&rng, 11);
+            lce_fem_perturb(&fem, 0.02, &rng);
+            f[b] = (double *)malloc(3 * fem.nnodes * sizeof(double));
+            CHECK(lce_fem_forces(&fem, &m, fem.u, f[b], &E[b]) == LCE_OK);
+            if (b == 2) {
+                double d = 0;
+                for (a = 0; a < 3 * fem.nnodes; a++) if (fabs(f[0][a] - f[2][a]) > d) d = fabs(f[0][a] - f[2][a]);
+                CHECK_NEAR(E[0], E[2], 1e-12, 0);
+                CHECK_MSG(d < 1e-11 * maxabs(f[2], 3 * fem.nnodes), "law %d: nodal beta = 1 vs element forces: %g", law, d);
+            }
+            lce_fem_free(&fem);
+        }
+        lce__fem_generic_only = 0;
+        {   /* beta = 0.3 between beta = 0 (below: nodal relaxes) and 1; recompute beta = 0 */
+            lce_fem_mesh_options_t o = mesh(0.5, 0.4, 0.3, 6, 5, 4);
+            lce_fem_t fem; lce_rng_t rng; double E0;
+            lce__fem_generic_only = law == 2;
+            lce_fem_create(&fem, &o);
+            lce_rng_seed(&rng, 11);
+            lce_fem_perturb(&fem, 0.02, &rng);
+            lce_fem_forces(&fem, &m, fem.u, NULL, &E0);
+            lce__fem_generic_only = 0;
+            /* E is linear in beta: E(0.3) = 0.7 E(0) + 0.3 E(1) */
+            CHECK_NEAR(E[1], 0.7 * E0 + 0.3 * E[0], 1e-12, 0);
+            CHECK_MSG(E0 < E[0], "law %d: nodal energy %g not below the element one %g", law, E0, E[0]);
+            lce_fem_free(&fem);
+        }
+        for (k = 0; k < 3; k++) free(f[k]);
+    }
+    {
+        lce_fem_mesh_options_t o = mesh(0.5, 0.4, 0.3, 4, 4, 3);
+        lce_fem_t fem;
+        o.vol_element = 1.5; CHECK(lce_fem_create(&fem, &o) == LCE_ERR_ARGS);
+        o.vol_element = -0.1; CHECK(lce_fem_create(&fem, &o) == LCE_ERR_ARGS);
+        o.vol_element = NAN; CHECK(lce_fem_create(&fem, &o) == LCE_ERR_ARGS);
+    }
+}
+
 static void test_fast_vs_generic(void)
 {
     lce_fem_t fem;
@@ -134,6 +206,7 @@ static void test_fast_vs_generic(void)
             if (law >= 3) { m = lce_material_default(LCE_LAW_NI); m.bulk = 100; m.lambda_s = 1.8; m.alpha = 0.05; }
             if (law == 4) { m.f = 0.6; m.n0[0] = 0.6; m.n0[1] = 0.8; m.alpha = 0.2; }
             o.volumetric = v;
+            o.vol_element = v == LCE_FEM_VOL_NODAL ? g_beta : 0;
             lce_fem_create(&fem, &o);
             lce_rng_seed(&rng, 3);
             lce_fem_perturb(&fem, 0.02, &rng);
@@ -176,6 +249,7 @@ static void test_vector_vs_scalar(void)
                 if (law == 1) { m.n0[0] = 0.6; m.n0[1] = 0.8; }
                 if (law == 2) m = lce_material_default(LCE_LAW_NH), m.bulk = 100;
                 o.volumetric = v;
+                o.vol_element = v == LCE_FEM_VOL_NODAL ? g_beta : 0;
                 lce_fem_create(&fem, &o);
                 fem.Fbar[1] = 0.1; fem.Fbar[0] = 1.05;
                 lce_rng_seed(&rng, 5);
@@ -628,6 +702,17 @@ int main(void)
     lce__fem_generic_only = 0;
     test_fast_vs_generic();
     test_vector_vs_scalar();
+    /* the kernels again with a fraction of the bulk term per element */
+    g_beta = 0.3;
+    test_fd(nhs(1.7), LCE_FEM_VOL_NODAL, "nh-spont nodal, beta 0.3");
+    test_fd(ni, LCE_FEM_VOL_NODAL, "ni mixture nodal, beta 0.3");
+    lce__fem_generic_only = 1;
+    test_fd(ni, LCE_FEM_VOL_NODAL, "ni mixture nodal, beta 0.3, generic path");
+    lce__fem_generic_only = 0;
+    test_fast_vs_generic();
+    test_vector_vs_scalar();
+    g_beta = 0;
+    test_vol_element();
     test_plugin_law();
     test_patch(LCE_FEM_VOL_NODAL);
     test_patch(LCE_FEM_VOL_ELEMENT);
