@@ -727,7 +727,7 @@ typedef struct lce_fem_stats {
     double fres;       /* max |f_a| / (mu hbar^2) over free nodes */
     double keres;      /* kinetic / (mu V) */
     double dt;         /* the step used last */
-    int converged;     /* 1 if fres < ftol and keres < ketol */
+    int converged;     /* 1 if fres < ftol and keres < ketol; 2: the static solver stopped on etol */
     long evals;        /* force evaluations of the call (line-search trials included) */
 } lce_fem_stats_t;
 
@@ -740,6 +740,11 @@ typedef struct lce_fem_solve_options {
     double ketol;            /* ... and kinetic/(mu V) < ketol, default 1e-14 */
     long max_steps;          /* per call (counted from fem->steps at entry), default 200000 */
     double fire_dtmax;       /* FIRE largest step, multiple of dt, default 1.6 */
+    double etol;             /* LCE_FEM_STATIC only: also stop (converged = 2, LCE_OK) when the energy fell
+                                by less than etol |E| over the last ewindow evaluations; 0 = off (default).
+                                For laws with flat directions (relaxed laws at f = 1), where the residual
+                                creeps while the energy no longer moves */
+    long ewindow;            /* evaluations of that window, default 500 */
     volatile int *stop;      /* non-NULL and *stop != 0: return LCE_ERR_INTERRUPTED at a step
                                 boundary (state consistent, resumable); for SIGINT handlers */
     /* monitor: called every monitor_every steps (default 100) before the update; a nonzero
@@ -802,6 +807,7 @@ typedef struct lce_fem_static {
     int nsamp; long samp_stride;
     double samp_e[64], samp_l[64];  /* (evals, log10 best fres) samples for eta */
     double best_fres;
+    double e_mark; long ev_mark;    /* energy and evaluation count at the start of the etol window (-1: none) */
     double *g, *d, *S, *Y, *rho;    /* gradient -f, direction (or FIRE velocity), memory */
     double *dinv, *xt, *gt, *work;  /* preconditioner (not saved: rebuilt), work */
     /* Fourier preconditioner (rebuilt at each call, not saved) */
@@ -6893,6 +6899,7 @@ LCEDEF lce_fem_solve_options_t lce_fem_solve_options_default(void)
     o.ketol = 1e-14;
     o.max_steps = 200000;
     o.fire_dtmax = 1.6;
+    o.etol = 0; o.ewindow = 500;
     o.monitor_every = 100;
     return o;
 }
@@ -7127,6 +7134,7 @@ LCEDEF void lce_fem_static_reset(lce_fem_static_t *st)
     st->eta_evals = -1;
     st->nsamp = 0; st->samp_stride = 1;
     st->best_fres = -1;
+    st->e_mark = 0; st->ev_mark = -1;
     if (st->d) memset(st->d, 0, st->n3 * sizeof(double));
 }
 
@@ -8168,6 +8176,13 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
         lce__fst_eta(st, fres, o.ftol);
         s.converged = fres < o.ftol;
         if (s.converged) { r = LCE_OK; break; }
+        if (o.etol > 0) {   /* the energy test over a window of evaluations (see opts->etol) */
+            if (st->ev_mark < 0) { st->ev_mark = st->evals; st->e_mark = st->E; }
+            else if (st->evals - st->ev_mark >= (o.ewindow > 0 ? o.ewindow : 500)) {
+                if (st->e_mark - st->E < o.etol * fabs(st->E)) { s.converged = 2; r = LCE_OK; break; }
+                st->ev_mark = st->evals; st->e_mark = st->E;
+            }
+        }
         if (fem->steps - step0 >= o.max_steps) { r = LCE_ERR_NOCONV; break; }
         if (o.stop && *o.stop) { r = LCE_ERR_INTERRUPTED; break; }
         if (o.monitor && (st->iter % o.monitor_every) == 0 &&
@@ -8204,7 +8219,7 @@ done:
     return r;
 }
 
-#define LCE__FST_NHEAD 22
+#define LCE__FST_NHEAD 24   /* 22 before the etol window (still read) */
 LCEDEF long lce_fem_static_pack_size(const lce_fem_static_t *st, int memory)
 {
     long n = LCE__FST_NHEAD + 128 + 2 * st->n3;
@@ -8222,6 +8237,7 @@ LCEDEF void lce_fem_static_pack(const lce_fem_static_t *st, int memory, double *
     b[k++] = (double)st->evals; b[k++] = (double)st->rejected; b[k++] = (double)st->restarts;
     b[k++] = st->eta_evals; b[k++] = st->nsamp; b[k++] = (double)st->samp_stride; b[k++] = st->best_fres;
     b[k++] = st->last_a;
+    b[k++] = st->e_mark; b[k++] = (double)st->ev_mark;
     for (i = 0; i < 64; i++) { b[k++] = st->samp_e[i]; b[k++] = st->samp_l[i]; }
     memcpy(b + k, st->g, n3 * sizeof(double)); k += n3;
     memcpy(b + k, st->d, n3 * sizeof(double)); k += n3;
@@ -8235,11 +8251,12 @@ LCEDEF void lce_fem_static_pack(const lce_fem_static_t *st, int memory, double *
 LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, long n)
 {
     long k = 0, n3 = st->n3, i;
-    int memory;
-    if (n < LCE__FST_NHEAD + 128 + 2 * n3 || b[0] != (double)n3 || b[1] != st->memory || b[2] != st->method)
+    int memory, old;
+    if (n < LCE__FST_NHEAD - 2 + 128 + 2 * n3 || b[0] != (double)n3 || b[1] != st->memory || b[2] != st->method)
         return LCE_ERR_FORMAT;
     memory = b[3] != 0;
-    if (n != lce_fem_static_pack_size(st, memory)) return LCE_ERR_FORMAT;
+    old = n == lce_fem_static_pack_size(st, memory) - 2;  /* written before the etol window */
+    if (n != lce_fem_static_pack_size(st, memory) && !old) return LCE_ERR_FORMAT;
     k = 4;
     st->npairs = (long)b[k++]; st->head = (long)b[k++]; st->iter = (long)b[k++];
     st->have_g = (int)b[k++]; st->force_mode = (int)b[k++]; st->E = b[k++]; st->gamma = b[k++];
@@ -8247,6 +8264,8 @@ LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, l
     st->evals = (long)b[k++]; st->rejected = (long)b[k++]; st->restarts = (long)b[k++];
     st->eta_evals = b[k++]; st->nsamp = (int)b[k++]; st->samp_stride = (long)b[k++]; st->best_fres = b[k++];
     st->last_a = b[k++];
+    if (old) { st->e_mark = 0; st->ev_mark = -1; }
+    else { st->e_mark = b[k++]; st->ev_mark = (long)b[k++]; }
     for (i = 0; i < 64; i++) { st->samp_e[i] = b[k++]; st->samp_l[i] = b[k++]; }
     memcpy(st->g, b + k, n3 * sizeof(double)); k += n3;
     memcpy(st->d, b + k, n3 * sizeof(double)); k += n3;

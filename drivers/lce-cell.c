@@ -423,7 +423,7 @@ static int cell_summary_read(cell_summary *S, const char *path)
                 !(p == p && am == am && ev == ev)) {
                 fprintf(stderr, "lce-cell: %s:%d: malformed stage line '%s'\n", path, line, s); rc = CELL_EINPUT;
             } else {
-                if (strcmp(conv, "converged")) S->converged = 0;
+                if (strcmp(conv, "converged") && strcmp(conv, "converged-energy")) S->converged = 0;
                 if (S->ns == S->scap) {
                     int nc2 = S->scap ? 2 * S->scap : 64;
                     double *a = (double *)realloc(S->sp, nc2 * sizeof(double)), *b2, *c2;

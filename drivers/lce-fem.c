@@ -271,6 +271,27 @@ static double microstructure_fraction(run *R, double far_deg)
     return (double)nf / (double)R->fem.ntets;
 }
 
+/* range of the element volume changes J and (nodal bulk term) of the nodal ones, jr[0..3];
+   0, or -2 when out of memory. Wide element J with nodal J near 1 are the element-volume modes
+   of lce.h section 8.2 (vol_element suppresses them). */
+static int volume_ranges(run *R, double jr[4])
+{
+    long t;
+    double *J = (double *)malloc((size_t)R->fem.ntets * sizeof(double));
+    jr[0] = jr[2] = 1e300; jr[1] = jr[3] = -1e300;
+    if (!J) return -2;
+    if (lce_fem_element_fields(&R->fem, &R->mat, J, NULL, NULL) != LCE_OK) { free(J); return -2; }
+    for (t = 0; t < R->fem.ntets; t++) { if (J[t] < jr[0]) jr[0] = J[t]; if (J[t] > jr[1]) jr[1] = J[t]; }
+    free(J);
+    if (R->fem.volumetric == LCE_FEM_VOL_NODAL && R->mat.bulk > 0)
+        for (t = 0; t < R->fem.nnodes; t++) {
+            if (lce_fem_node_fixed(&R->fem, t)) continue;
+            if (R->fem.Jn[t] < jr[2]) jr[2] = R->fem.Jn[t];
+            if (R->fem.Jn[t] > jr[3]) jr[3] = R->fem.Jn[t];
+        }
+    return 0;
+}
+
 static int write_fail(run *R)
 {
     cli_err("cannot write %s: %s", R->path, strerror(errno ? errno : EIO));
@@ -370,7 +391,8 @@ static void onset_report(const run *R, FILE *fp, const char *pre)
         }
 }
 
-static void summary_write(run *R, FILE *u, int full, const lce_fem_pattern_t *pat, double E, double frac)
+static void summary_write(run *R, FILE *u, int full, const lce_fem_pattern_t *pat, double E, double frac,
+                          const double jr[4])
 {
     int q;
     double tt = R->elapsed_before + now_s() - R->t_start;
@@ -388,11 +410,17 @@ static void summary_write(run *R, FILE *u, int full, const lce_fem_pattern_t *pa
                     pat->mode[q].angle, pat->mode[q].power);
     fprintf(u, "energy per reference volume: %.12e\n", E / (R->fem.L[0] * R->fem.L[1] * R->fem.L[2]));
     if (frac >= 0) fprintf(u, "director microstructure: fraction of tets with director > %g deg from n0: %.4f\n", R->sc.director_far, frac);
+    if (jr[1] >= jr[0]) {
+        fprintf(u, "volume change J: elements %.4f .. %.4f", jr[0], jr[1]);
+        if (jr[3] >= jr[2]) fprintf(u, ", free nodes %.4f .. %.4f (nodal bulk term", jr[2], jr[3]);
+        if (jr[3] >= jr[2] && R->fem.vol_element > 0) fprintf(u, ", element fraction %g", R->fem.vol_element);
+        fprintf(u, "%s\n", jr[3] >= jr[2] ? ")" : "");
+    }
     onset_report(R, u, "");
     fprintf(u, "stages: %d, steps: %ld, wall time: %.1f s\n", R->nrec, R->total_steps, tt);
     for (q = 0; q < R->nrec && full; q++)
         fprintf(u, "stage %3d %s %.6f amp/t %.6f E/V %.10e steps %.0f %s\n", q + 1, param_name(R), R->rec[q].param,
-                R->rec[q].amp, R->rec[q].epv, R->rec[q].steps, R->rec[q].conv ? "converged" : "not-converged");
+                R->rec[q].amp, R->rec[q].epv, R->rec[q].steps, R->rec[q].conv == 2 ? "converged-energy" : R->rec[q].conv ? "converged" : "not-converged");
 }
 
 /* the output prefix must name files in a directory: its directories are created (mkdir -p) and
@@ -628,7 +656,7 @@ static int run_stages(run *R, int mid)
         R->rec[R->nrec].amp = ampt;
         R->rec[R->nrec].epv = st.energy / (R->fem.L[0] * R->fem.L[1] * R->fem.L[2]);
         R->rec[R->nrec].steps = (double)R->fem.steps;
-        R->rec[R->nrec].conv = r == LCE_OK;
+        R->rec[R->nrec].conv = r != LCE_OK ? 0 : st.converged == 2 ? 2 : 1;  /* 2: on etol */
         R->rec[R->nrec].fres = st.fres;
         R->nrec++;
         if (lce_fem_pattern(&pat, R->hbuf, R->fem.nx, R->fem.ny, R->fem.L[0], R->fem.L[1], R->mat.n0) != LCE_OK) {
@@ -638,7 +666,7 @@ static int run_stages(run *R, int mid)
         if (R->log) {
             fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld evals=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs\n",
                     s + 1, param_name(R), R->params[s], choice_name(ch_solver, R->method),
-                    r == LCE_OK ? "converged" : "NOT-CONVERGED", R->fem.steps,
+                    r != LCE_OK ? "NOT-CONVERGED" : st.converged == 2 ? "converged-energy" : "converged", R->fem.steps,
                     R->fem.steps + (R->method == LCE_FEM_STATIC ? 0 : 1), /* the static solver counts evaluations as steps */
                     R->rec[R->nrec - 1].epv, ampt, st.fres, pat.mode[0].wavelength / R->fem.L[2], pat.mode[0].angle,
                     pat.mode[0].mx, pat.mode[0].my, now_s() - t0);
@@ -672,7 +700,7 @@ static int run_stages(run *R, int mid)
 
 static int finish(run *R)
 {
-    double E = 0, frac = -1;
+    double E = 0, frac = -1, jr[4];
     lce_fem_pattern_t pat;
     int rc = CLI_OK;
     if (lce_fem_forces(&R->fem, &R->mat, R->fem.u, NULL, &E) != LCE_OK || !(E - E == 0)) { nonfinite_msg(R, R->nstages - 1); return CLI_FAIL; }
@@ -684,13 +712,14 @@ static int finish(run *R)
     if (write_outputs(R)) rc = CLI_FAIL;
     if (lce_law_has_director(&R->mat)) frac = microstructure_fraction(R, R->sc.director_far);
     if (frac < -1.5) { cli_err("out of memory (director fields)"); rc = CLI_FAIL; frac = -1; }
-    summary_write(R, stdout, 0, &pat, E, frac);
+    if (volume_ranges(R, jr) != 0) { cli_err("out of memory (element fields)"); rc = CLI_FAIL; }
+    summary_write(R, stdout, 0, &pat, E, frac, jr);
     if (R->sc.summary) {
         cli_file cf;
         errno = 0;
         if (cli_file_open(&cf, outp(R, "_summary.txt")) != 0) rc = write_fail(R) ? CLI_FAIL : rc;
         else {
-            summary_write(R, cf.fp, 1, &pat, E, frac);
+            summary_write(R, cf.fp, 1, &pat, E, frac, jr);
             if (cli_file_commit(&cf) != 0) rc = write_fail(R) ? CLI_FAIL : rc;
         }
     }
@@ -745,6 +774,7 @@ static int fem_main(run *R, int argc, char **argv)
     if (!R->hbuf) { cli_err("out of memory"); return CLI_FAIL; }
     R->solve = lce_fem_solve_options_default();
     R->solve.rho = R->sc.rho; R->solve.dt_factor = R->sc.dt_factor; R->solve.damping = R->sc.damping;
+    R->solve.etol = R->sc.etol; R->solve.ewindow = R->sc.etol_window;
     R->solve.ftol = R->sc.ftol; R->solve.ketol = R->sc.ketol; R->solve.fire_dtmax = R->sc.fire_dtmax;
     /* the reference state's energy must be finite (mu = 1e300 overflows before any step) */
     {

@@ -33,7 +33,8 @@ typedef struct scene {
     int unload;
     double unload_to;
     int solver;                  /* SOLVER_AUTO or an lce_fem_method */
-    double rho, dt_factor, damping, ftol, ketol;
+    double rho, dt_factor, damping, ftol, ketol, etol;
+    long etol_window;
     long max_steps;
     double fire_dtmax;
     double noise;
@@ -121,6 +122,8 @@ static const key_t keys[] = {
     K("damping", damping, T_DBL, "auto", NULL, 0, BIG, 0, ch_auto, "gamma [1/time] of damped dynamics; auto = 2 omega_1 (critical, slowest mode)"),
     K("ftol", ftol, T_DBL, "1e-6", NULL, 0, 1, OPEN_LO, NULL, "converged when max nodal force / (mu hbar^2) < ftol (1e-8 near an instability)"),
     K("ketol", ketol, T_DBL, "1e-14", NULL, 0, 1, OPEN_LO, NULL, "... and kinetic energy / (mu V) < ketol"),
+    K("etol", etol, T_DBL, "0", NULL, 0, 1, 0, NULL, "static: also converged when E fell by < etol |E| over etol_window evaluations (0 = off; relaxed laws at f = 1)"),
+    K("etol_window", etol_window, T_LONG, "500", NULL, 1, 1e9, 0, NULL, "evaluations of the etol window"),
     K("max_steps", max_steps, T_LONG, "200000", NULL, 1, 1000000000, 0, NULL, "step limit per stage (then the stage is logged as not converged)"),
     K("fire_dtmax", fire_dtmax, T_DBL, "1.6", NULL, 0, 4, OPEN_LO, NULL, "largest FIRE step in units of the stable dt"),
     K("noise", noise, T_DBL, "1e-3", NULL, 0, 0.5, OPEN_HI, NULL, "seeded random perturbation of free nodes, in units of hz"),
@@ -344,6 +347,9 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
     /* the solver's options */
     if ((s->solver == LCE_FEM_FIRE || s->solver == LCE_FEM_STATIC) && given(s, "damping"))
         SCENE_ERR(given(s, "damping"), "damping has no effect with solver = %s", s->solver == LCE_FEM_FIRE ? "fire" : "static");
+    if ((s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE) && given(s, "etol"))
+        SCENE_ERR(given(s, "etol"), "etol has no effect with solver = %s (only the static solver tests the energy)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
+    if (!(s->etol > 0) && given(s, "etol_window")) SCENE_ERR(given(s, "etol_window"), "etol_window has no effect without etol > 0");
     if (s->solver == LCE_FEM_STATIC && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = static");
     if (s->solver == LCE_FEM_DAMPED && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = damped");
     if (s->volumetric == LCE_FEM_VOL_ELEMENT && s->vol_element > 0)

@@ -93,7 +93,8 @@ static void set_solvers(int n, const int *list)
     nsolvers = n;
     for (q = 0; q < n; q++) solvers[q] = list[q];
 }
-static const int all_solvers[6] = {-1, -2, 0, 3, 1, 2}, main_solvers[3] = {-1, 0, 3}, crease_solvers[4] = {-1, -2, 0, 3};
+static const int all_solvers[6] = {-1, -2, 0, 3, 1, 2}, main_solvers[3] = {-1, 0, 3}, crease_solvers[4] = {-1, -2, 0, 3},
+                 relaxed_solvers[2] = {-1, 0};
 
 static void problem(const char *name, lce_fem_mesh_options_t o, const lce_material_t *m, const double *u0,
                     double ftol, long budget)
@@ -183,46 +184,31 @@ int main(int argc, char **argv)
         lce_fem_free(&fem);
     }
     if (strchr(which, 'c')) {
-        /* the relaxed law (table route) at f = 1, 2t x 2t x t, 20 x 20 x 11 nodes, from F = I + noise */
-        lce_fem_mesh_options_t o = mesh(0.05, 0.05, 0.025, 20, 20, 11);
+        /* the relaxed law (the smooth law of the shipped table, variational) at f = 1, 2t x 2t x t,
+           20 x 20 x 11 nodes, from F = I + noise; with the nodal bulk term alone (the paper's form)
+           and with beta = 0.02 of it per element (lce.h 8.2: the element-volume modes) */
+        lce_fem_mesh_options_t o = mesh(0.1, 0.1, 0.05, 20, 20, 11);
         lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
         lce_table_t *tab = NULL;
         lce_fem_t fem;
         lce_rng_t rng;
         char err[256];
-        if (lce_tab_load(&tab, "results/r2_ls2_a0.05.lcet", err, sizeof err) != LCE_OK) {
+        int b;
+        if (lce_tab_load(&tab, "data/r2_ls2_a0.05.lcet", err, sizeof err) != LCE_OK) {
             printf("(c) skipped: %s\n", err);
         } else {
             lce_tab_material(&m, tab, 0);
             m.bulk = 100; m.f = 1;
-            lce_fem_create(&fem, &o);
-            lce_rng_seed(&rng, 4);
-            lce_fem_perturb(&fem, 0.01 * fem.h[2], &rng);
-            set_solvers(3, main_solvers);
-            problem("(c) r2 f=1 20x20x11", o, &m, fem.u, 1e-6, getenv("BUDGET") ? atol(getenv("BUDGET")) : 400000);
-            lce_fem_free(&fem);
-            lce_tab_free(tab);
-        }
-    }
-    if (strchr(which, 'c')) {
-        /* the relaxed law (table route) at f = 1, 2t x 2t x t, 20 x 20 x 11 nodes, from F = I + noise */
-        lce_fem_mesh_options_t o = mesh(0.05, 0.05, 0.025, 20, 20, 11);
-        lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
-        lce_table_t *tab = NULL;
-        lce_fem_t fem;
-        lce_rng_t rng;
-        char err[256];
-        if (lce_tab_load(&tab, "results/r2_ls2_a0.05.lcet", err, sizeof err) != LCE_OK) {
-            printf("(c) skipped: %s\n", err);
-        } else {
-            lce_tab_material(&m, tab, 0);
-            m.bulk = 100; m.f = 1;
-            lce_fem_create(&fem, &o);
-            lce_rng_seed(&rng, 4);
-            lce_fem_perturb(&fem, 0.01 * fem.h[2], &rng);
-            set_solvers(3, main_solvers);
-            problem("(c) r2 f=1 20x20x11", o, &m, fem.u, 1e-6, getenv("BUDGET") ? atol(getenv("BUDGET")) : 400000);
-            lce_fem_free(&fem);
+            for (b = 0; b < 2; b++) {
+                o.vol_element = b ? 0.02 : 0.0;
+                lce_fem_create(&fem, &o);
+                lce_rng_seed(&rng, 4);
+                lce_fem_perturb(&fem, 0.01 * fem.h[2], &rng);
+                set_solvers(2, relaxed_solvers);
+                problem(b ? "(c) r2 f=1 20x20x11 b0.02" : "(c) r2 f=1 20x20x11 b0", o, &m, fem.u, 1e-6,
+                        getenv("BUDGET") ? atol(getenv("BUDGET")) : 400000);
+                lce_fem_free(&fem);
+            }
             lce_tab_free(tab);
         }
     }
