@@ -860,6 +860,11 @@ typedef struct lce_fem_pattern {
     double rms;             /* rms of height - mean */
     lce_fem_mode_t mode[2]; /* the two strongest Fourier modes (k and -k counted once) */
 } lce_fem_pattern_t;
+/* largest principal curvature |kappa| of the deformed top surface (1/length; central differences
+   of the top nodes' positions, periodic) and the top node (i, j) where it is; for ny = 1 the x-z
+   profile's curvature. A smooth pattern's value converges under refinement; a crease's grows
+   like 1/h. ij may be NULL. */
+LCEDEF double lce_fem_surface_curvature(const lce_fem_t *fem, int ij[2]);
 /* 2D DFT (O(nx ny (nx + ny)), allocates) of h[j nx + i] on a periodic Lx x Ly grid */
 LCEDEF lce_result lce_fem_pattern(lce_fem_pattern_t *out, const double *hgt, int nx, int ny,
                                   double Lx, double Ly, const double n0[3]);
@@ -8281,6 +8286,58 @@ LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, l
 
 
 /* ---- 8.4 surface analysis ----------------------------------------------------------------- */
+/* position of top node (i + di, j + dj) relative to top node (i, j), periodic in i, j */
+static void lce__fem_top_rel(const lce_fem_t *fem, int i, int j, int di, int dj, double r[3])
+{
+    const long top = (long)fem->nx * fem->ny * (fem->nz - 1);
+    const int ib = ((i + di) % fem->nx + fem->nx) % fem->nx, jb = ((j + dj) % fem->ny + fem->ny) % fem->ny;
+    const long a = top + i + (long)fem->nx * j, b = top + ib + (long)fem->nx * jb;
+    const double X = di * fem->h[0], Y = dj * fem->h[1];
+    int q;
+    for (q = 0; q < 3; q++) r[q] = fem->Fbar[3 * q] * X + fem->Fbar[3 * q + 1] * Y + fem->u[3 * b + q] - fem->u[3 * a + q];
+}
+
+/* the surface r(X, Y) of the top nodes; first and second fundamental forms by central
+   differences: K = (L N - M^2)/(E G - F^2), H = (E N - 2 F M + G L)/(2 (E G - F^2)),
+   |kappa|max = |H| + sqrt(H^2 - K) */
+LCEDEF double lce_fem_surface_curvature(const lce_fem_t *fem, int ij[2])
+{
+    int i, j, q;
+    double best = 0;
+    if (ij) ij[0] = ij[1] = 0;
+    for (j = 0; j < fem->ny; j++)
+        for (i = 0; i < fem->nx; i++) {
+            double xp[3], xm[3], yp[3], ym[3], pp[3], pm[3], mp[3], mm[3], rX[3], rY[3], rXX[3], rYY[3], rXY[3], n[3];
+            double E, F, G, L, M, N, D, H, K, k, nn;
+            const double hx = fem->h[0], hy = fem->h[1];
+            lce__fem_top_rel(fem, i, j, 1, 0, xp); lce__fem_top_rel(fem, i, j, -1, 0, xm);
+            for (q = 0; q < 3; q++) { rX[q] = (xp[q] - xm[q]) / (2 * hx); rXX[q] = (xp[q] + xm[q]) / (hx * hx); }
+            if (fem->ny > 2) {
+                lce__fem_top_rel(fem, i, j, 0, 1, yp); lce__fem_top_rel(fem, i, j, 0, -1, ym);
+                lce__fem_top_rel(fem, i, j, 1, 1, pp); lce__fem_top_rel(fem, i, j, 1, -1, pm);
+                lce__fem_top_rel(fem, i, j, -1, 1, mp); lce__fem_top_rel(fem, i, j, -1, -1, mm);
+                for (q = 0; q < 3; q++) {
+                    rY[q] = (yp[q] - ym[q]) / (2 * hy); rYY[q] = (yp[q] + ym[q]) / (hy * hy);
+                    rXY[q] = (pp[q] - pm[q] - mp[q] + mm[q]) / (4 * hx * hy);
+                }
+            } else {   /* plane strain: a straight generator along y */
+                for (q = 0; q < 3; q++) { rY[q] = fem->Fbar[3 * q + 1]; rYY[q] = rXY[q] = 0; }
+            }
+            lce_v3_cross(n, rX, rY);
+            nn = lce_v3_norm(n);
+            if (!(nn > 0)) continue;
+            for (q = 0; q < 3; q++) n[q] /= nn;
+            E = lce_v3_dot(rX, rX); F = lce_v3_dot(rX, rY); G = lce_v3_dot(rY, rY);
+            L = lce_v3_dot(rXX, n); M = lce_v3_dot(rXY, n); N = lce_v3_dot(rYY, n);
+            D = E * G - F * F;
+            H = (E * N - 2 * F * M + G * L) / (2 * D);
+            K = (L * N - M * M) / D;
+            k = fabs(H) + sqrt(H * H - K > 0 ? H * H - K : 0);
+            if (k > best) { best = k; if (ij) { ij[0] = i; ij[1] = j; } }
+        }
+    return best;
+}
+
 LCEDEF void lce_fem_height(const lce_fem_t *fem, double *hgt)
 {
     int i, j;

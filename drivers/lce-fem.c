@@ -416,6 +416,12 @@ static void summary_write(run *R, FILE *u, int full, const lce_fem_pattern_t *pa
         if (jr[3] >= jr[2] && R->fem.vol_element > 0) fprintf(u, ", element fraction %g", R->fem.vol_element);
         fprintf(u, "%s\n", jr[3] >= jr[2] ? ")" : "");
     }
+    {
+        int ij[2];
+        double k = lce_fem_surface_curvature(&R->fem, ij);
+        fprintf(u, "surface curvature: max |kappa| t = %.4f at top node (%d, %d); h/t = %.4f (a crease's grows like t/h)\n",
+                k * R->fem.L[2], ij[0], ij[1], R->fem.h[0] / R->fem.L[2]);
+    }
     onset_report(R, u, "");
     fprintf(u, "stages: %d, steps: %ld, wall time: %.1f s\n", R->nrec, R->total_steps, tt);
     for (q = 0; q < R->nrec && full; q++)

@@ -6,9 +6,11 @@
    <prefix>_K.png (height minus its mean, in units of the thickness t, colour range -R..R; row 0 at
    the top, +y up) and appends a row to <prefix>_waves.csv:
      frame,input,step,amplitude_over_t,rms_over_t,mx1,my1,wavelength1_over_t,angle1_deg,power1,
-     mx2,my2,wavelength2_over_t,angle2_deg,power2,a1_over_t,a2_over_t
+     mx2,my2,wavelength2_over_t,angle2_deg,power2,a1_over_t,a2_over_t,curvature_max_t
    (the two strongest Fourier modes, k = 2 pi (mx/Lx, my/Ly), angle to n0; a1 = Lx/|mx1|,
-   a2 = Ly/|my1|, the unit cell of a cross-hatch (mx1, +-my1), empty when mx1 or my1 is 0).
+   a2 = Ly/|my1|, the unit cell of a cross-hatch (mx1, +-my1), empty when mx1 or my1 is 0;
+   the largest surface curvature times t, lce_fem_surface_curvature, for checkpoint inputs).
+   The PNG has axes in units of t, a colour bar of height/t and the director n0.
    --tile TX TY repeats the periodic height map TX x TY times in the PNG (e.g. an optimum unit cell
    shown over a larger area).
    Exit status: 0 ok, 1 bad input, 2 usage, 3 I/O. */
@@ -112,7 +114,7 @@ int main(int argc, char **argv)
     if (csv) { fclose(csv); csv = fopen(path, "a"); }
     else if ((csv = fopen(path, "w")) != NULL)
         fprintf(csv, "frame,input,step,amplitude_over_t,rms_over_t,mx1,my1,wavelength1_over_t,angle1_deg,power1,"
-                     "mx2,my2,wavelength2_over_t,angle2_deg,power2,a1_over_t,a2_over_t\n");
+                     "mx2,my2,wavelength2_over_t,angle2_deg,power2,a1_over_t,a2_over_t,curvature_max_t\n");
     if (!csv) { fprintf(stderr, "lce-frames: cannot write %s\n", path); free(h); lce_fem_free(&fem); free(in); return 3; }
     for (k = 0; k < nin && !rc; k++) {
         size_t len = strlen(in[k]);
@@ -139,11 +141,23 @@ int main(int argc, char **argv)
         if (range <= 0) range = pat.amplitude > 0 ? 0.5 * pat.amplitude / t * 1.2 : 1e-3;
         {
             int W = fem.nx * (int)tx, H = fem.ny * (int)ty;
-            for (j = 0; j < H; j++)
-                for (i = 0; i < W; i++) img[i + (long)W * (H - 1 - j)] = (h[i % fem.nx + (long)fem.nx * (j % fem.ny)] - mean) / t;
+            lce_image_map_t mp;
+            char title[160];
+            memset(&mp, 0, sizeof mp);
+            for (j = 0; j < H; j++)   /* row 0 at the bottom (y up) */
+                for (i = 0; i < W; i++) img[i + (long)W * j] = (h[i % fem.nx + (long)fem.nx * (j % fem.ny)] - mean) / t;
             scale = 600 / (W > H ? W : H);
             snprintf(path, sizeof path, "%s_%04d.png", pre, (int)first + k);
-            if (lce_png_write_field(path, W, H, img, -range, range, scale < 1 ? 1 : scale) != LCE_OK) {
+            if (tx * ty > 1) snprintf(title, sizeof title, "height, %dx%d cells of %.3gt x %.3gt", (int)tx, (int)ty, fem.L[0] / t, fem.L[1] / t);
+            else if (step >= 0) snprintf(title, sizeof title, "height, step %ld", step);
+            else snprintf(title, sizeof title, "height");
+            mp.v = img; mp.nx = W; mp.ny = H;
+            mp.x0 = 0; mp.x1 = tx * fem.L[0] / t; mp.y0 = 0; mp.y1 = ty * fem.L[1] / t;
+            mp.vmin = -range; mp.vmax = range;
+            mp.title = title; mp.xlabel = "x / t"; mp.ylabel = "y / t"; mp.vlabel = "height / t";
+            mp.arrow[0] = sc.n0[0]; mp.arrow[1] = sc.n0[1]; mp.arrow_label = "director n0";
+            mp.scale = scale < 1 ? 1 : scale;
+            if (lce_png_write_map(path, &mp) != LCE_OK) {
                 fprintf(stderr, "lce-frames: cannot write %s\n", path); rc = 3; break;
             }
         }
@@ -152,8 +166,10 @@ int main(int argc, char **argv)
             fprintf(csv, ",%d,%d,%.5f,%.2f,%.4e", pat.mode[i].mx, pat.mode[i].my,
                     pat.mode[i].power > 0 ? pat.mode[i].wavelength / t : 0.0, pat.mode[i].angle, pat.mode[i].power);
         if (pat.mode[0].mx && pat.mode[0].my)
-            fprintf(csv, ",%.5f,%.5f\n", fem.L[0] / abs(pat.mode[0].mx) / t, fem.L[1] / abs(pat.mode[0].my) / t);
-        else fprintf(csv, ",,\n");
+            fprintf(csv, ",%.5f,%.5f", fem.L[0] / abs(pat.mode[0].mx) / t, fem.L[1] / abs(pat.mode[0].my) / t);
+        else fprintf(csv, ",,");
+        if (step >= 0) fprintf(csv, ",%.4f\n", lce_fem_surface_curvature(&fem, NULL) * t);  /* needs the full state */
+        else fprintf(csv, ",\n");
         printf("frame %d: %s step %ld amplitude/t %.4f mode (%d, %d) wavelength/t %.4f angle %.1f deg -> %s (colour -%g..%g t)\n", (int)first + k,
                in[k], step, pat.amplitude / t, pat.mode[0].mx, pat.mode[0].my, pat.mode[0].wavelength / t, pat.mode[0].angle, path, range, range);
     }

@@ -296,6 +296,36 @@ int main(void)
         }
     }
 
+    /* ---- lce-frames: a checkpoint to an annotated, tiled PNG and a waves row; summaries ---- */
+    drv_put("fr.scene", "Lx = 0.1\nLy = 0.05\nLz = 0.1\nnx = 8\nny = 4\nnz = 4\nlaw = nh-spont\nlambda_s = 1.2\n"
+                        "progress = 0\nmax_steps = 300\nout = fr\nnoise = 0.05\n", -1);
+    expect(0, NULL, "$B/lce-fem fr.scene");
+    CHECK(drv_has("fr_summary.txt", "surface curvature: max |kappa| t = "));
+    CHECK(drv_has("fr_summary.txt", "volume change J: elements "));
+    expect(0, NULL, "$B/lce-frames -o tile --tile 3 2 fr.scene fr.ckpt fr_height.csv");
+    CHECK(drv_exists("tile_0001.png") && drv_exists("tile_0002.png"));
+    CHECK(drv_has("tile_waves.csv", "a1_over_t,a2_over_t,curvature_max_t\n"));
+    {
+        static char w[4096];
+        int rows = 0;
+        char *p;
+        drv_read("tile_waves.csv", w, sizeof w);
+        for (p = w; *p; p++) rows += *p == '\n';
+        CHECK_MSG(rows == 3, "tile_waves.csv: %d lines, want a header and 2 rows", rows);
+    }
+    {   /* the PNG is the annotated map: larger than the bare 24 x 8 samples would be */
+        static char png[1 << 16];
+        long n = drv_read("tile_0001.png", png, sizeof png);
+        CHECK(n > 24 && !memcmp(png + 1, "PNG", 3));
+        if (n > 24) {
+            const unsigned char *q = (const unsigned char *)png + 16;
+            long wpx = ((long)q[0] << 24) | ((long)q[1] << 16) | ((long)q[2] << 8) | q[3];
+            CHECK_MSG(wpx > 600, "tiled map %ld px wide (no axes or colour bar?)", wpx);
+        }
+    }
+    drv_put("bad.ckpt", "LCEFEMC2 not a checkpoint", -1);
+    expect(1, "bad.ckpt", "$B/lce-frames -o bad fr.scene bad.ckpt");
+
     /* ---- make install / uninstall ---- */
     if (getenv("LCE_SKIP_INSTALL_TEST") == NULL) {
         snprintf(cmd, sizeof cmd, "make -s -C \"%s\" install PREFIX=\"$PWD/inst\" >&2 && ls inst/include/lce.h inst/bin/lce-fem "

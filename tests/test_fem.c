@@ -191,6 +191,32 @@ static void test_vol_element(void)
     }
 }
 
+/* surface curvature of a prescribed top surface z = A cos(k x) (cos(k y)): A k^2 at the crest,
+   to the central differences' (k h)^2 / 12 */
+static void test_curvature(void)
+{
+    int d;
+    for (d = 0; d < 2; d++) {
+        lce_fem_mesh_options_t o = mesh(1.0, 1.0, 0.2, 64, d ? 64 : 1, 3);
+        lce_fem_t fem;
+        const double A = 0.01, k = 2 * 3.14159265358979323846, want = A * k * k;
+        int i, j, ij[2];
+        double got;
+        lce_fem_create(&fem, &o);
+        for (j = 0; j < fem.ny; j++)
+            for (i = 0; i < fem.nx; i++) {
+                long a = lce_fem_node(&fem, i, j, fem.nz - 1);
+                fem.u[3 * a + 2] = A * cos(k * i * fem.h[0]) * (d ? cos(k * j * fem.h[1]) : 1.0);
+            }
+        got = lce_fem_surface_curvature(&fem, ij);
+        CHECK_MSG(fabs(got - want) < 2e-3 * want, "%s: max curvature %g, want %g", d ? "3D" : "profile", got, want);
+        CHECK_MSG((ij[0] == 0 || ij[0] == 32) && (!d || ij[1] == 0 || ij[1] == 32), "max curvature at (%d, %d), want a crest", ij[0], ij[1]);
+        memset(fem.u, 0, 3 * fem.nnodes * sizeof(double));
+        CHECK(lce_fem_surface_curvature(&fem, NULL) < 1e-12);
+        lce_fem_free(&fem);
+    }
+}
+
 static void test_fast_vs_generic(void)
 {
     lce_fem_t fem;
@@ -713,6 +739,7 @@ int main(void)
     test_vector_vs_scalar();
     g_beta = 0;
     test_vol_element();
+    test_curvature();
     test_plugin_law();
     test_patch(LCE_FEM_VOL_NODAL);
     test_patch(LCE_FEM_VOL_ELEMENT);
