@@ -62,6 +62,7 @@ typedef struct cell_params {
     int jobs;                    /* parallel jobs for --run */
     int max_windows;
     const char *cells_csv;       /* also merge the row(s) into this file */
+    const char *plot_cells;      /* --plot-cells: plot this cells CSV and stop */
     double f_from, f_step;       /* onset ramp */
     double threshold;            /* onset: amplitude/t above which the surface is patterned */
     const char *onset_csv;
@@ -91,6 +92,7 @@ static const cell_opt cell_opts[] = {
     {"-j", "N", "1", "jobs run at the same time by --run, 1..64"},
     {"--max-windows", "N", "6", "give up (exit 3) when no window holds the minimum after N windows, 1..64"},
     {"--cells-csv", "FILE", "(none)", "also merge the optimum's row(s) into FILE (e.g. results/cells.csv)"},
+    {"--plot-cells", "FILE", "(none)", "only plot a cells CSV: <prefix>_amplitude_lambda.svg (alpha 0.05) and _alpha.svg (lambda_s 2.15)"},
     {"--f-from", "F", "0", "onset: first f of the cooling ramp (heating returns to it), in [0, 1)"},
     {"--f-step", "DF", "0.01", "onset: f increment between equilibrated stages, in (0, 0.5]"},
     {"--threshold", "A", "0.02", "onset: amplitude/t that counts as patterned, > 0"},
@@ -176,11 +178,16 @@ static int cell_parse_args(cell_params *P, int argc, char **argv)
         else if (!strcmp(a, "-j")) { CELL_NUM(1, 64, x); if (x != floor(x)) { fprintf(stderr, "lce-cell: -j '%s' is not an integer\n", v); return CELL_EUSAGE; } P->jobs = (int)x; }
         else if (!strcmp(a, "--max-windows")) { CELL_NUM(1, CELL_MAXWIN, x); if (x != floor(x)) { fprintf(stderr, "lce-cell: --max-windows '%s' is not an integer\n", v); return CELL_EUSAGE; } P->max_windows = (int)x; }
         else if (!strcmp(a, "--cells-csv")) P->cells_csv = v;
+        else if (!strcmp(a, "--plot-cells")) P->plot_cells = v;
         else if (!strcmp(a, "--f-from")) { CELL_NUM(0, 0.999999, P->f_from); }
         else if (!strcmp(a, "--f-step")) { CELL_NUM(1e-6, 0.5, P->f_step); }
         else if (!strcmp(a, "--threshold")) { CELL_NUM(1e-9, 1e3, P->threshold); }
         else if (!strcmp(a, "--onset-csv")) P->onset_csv = v;
 #undef CELL_NUM
+    }
+    if (P->plot_cells) {
+        if (P->mode || P->base || P->onset) { fprintf(stderr, "lce-cell: --plot-cells takes only --prefix (no mode, no base scene)\n"); return CELL_EUSAGE; }
+        return CELL_OK;
     }
     if (P->mode < 0) { fprintf(stderr, "lce-cell: give one of --plan, --run, --collect\n"); return CELL_EUSAGE; }
     if (!P->mode || !P->base) { cell_usage(stderr); return CELL_EUSAGE; }
@@ -1241,6 +1248,59 @@ static int cell_onset(cell_state *S)
     return cell_onset_collect(S, &J);
 }
 
+/* --plot-cells: Fig. 4(c)-like summaries of a cells CSV (header cell_header): the amplitude
+   against lambda_s at alpha = 0.05 and against alpha at lambda_s = 2.15, one SVG each */
+static int cell_plot_cells(const cell_params *P)
+{
+    char *t = cell_read_text(P->plot_cells, NULL), *line, *next, path[CELL_PATH + 40];
+    double xl[16], yl[16], xa[16], ya[16];
+    int nl = 0, na = 0, ln = 0, rc = CELL_OK, k;
+    if (!t) { fprintf(stderr, "lce-cell: cannot read %s\n", P->plot_cells); return CELL_EINPUT; }
+    for (line = t; line && *line; line = next) {
+        double ls, al, a1, a2, amp, ed;
+        next = strchr(line, '\n');
+        if (next) *next++ = '\0';
+        ln++;
+        if (ln == 1) {
+            static const char head[] = "lambda_s,alpha,a1_over_t,a2_over_t,amplitude_over_t,energy_density";
+            if (strncmp(line, head, sizeof head - 1)) {
+                fprintf(stderr, "lce-cell: %s:1: not a cells CSV header\n", P->plot_cells); rc = CELL_EINPUT; break;
+            }
+            continue;
+        }
+        if (!*line) continue;
+        if (sscanf(line, "%lf,%lf,%lf,%lf,%lf,%lf", &ls, &al, &a1, &a2, &amp, &ed) != 6) {
+            fprintf(stderr, "lce-cell: %s:%d: malformed row '%s'\n", P->plot_cells, ln, line); rc = CELL_EINPUT; break;
+        }
+        if (fabs(al - 0.05) < 1e-9 && nl < 16) { xl[nl] = ls; yl[nl++] = amp; }
+        if (fabs(ls - 2.15) < 1e-9 && na < 16) { xa[na] = al; ya[na++] = amp; }
+    }
+    free(t);
+    if (rc) return rc;
+    for (k = 0; k < 2; k++) {   /* sort each family by its parameter (insertion) */
+        double *x = k ? xa : xl, *y = k ? ya : yl;
+        int n = k ? na : nl, i, j;
+        for (i = 1; i < n; i++)
+            for (j = i; j > 0 && x[j] < x[j - 1]; j--) { double q = x[j]; x[j] = x[j - 1]; x[j - 1] = q; q = y[j]; y[j] = y[j - 1]; y[j - 1] = q; }
+    }
+    for (k = 0; k < 2 && !rc; k++) {
+        lce_svg_series_t ser;
+        lce_svg_plot_t pl;
+        memset(&ser, 0, sizeof ser); memset(&pl, 0, sizeof pl);
+        ser.x = k ? xa : xl; ser.y = k ? ya : yl; ser.n = k ? na : nl; ser.style = 2;
+        ser.label = k ? "optimum cell, lambda_s = 2.15" : "optimum cell, alpha = 0.05";
+        pl.title = k ? "cross-hatch amplitude against the non-ideality alpha" : "cross-hatch amplitude against lambda_s";
+        pl.xlabel = k ? "alpha" : "lambda_s"; pl.ylabel = "amplitude / t";
+        pl.series = &ser; pl.nseries = 1;
+        if (ser.n == 0) { fprintf(stderr, "lce-cell: %s: no rows with %s\n", P->plot_cells, k ? "lambda_s = 2.15" : "alpha = 0.05"); continue; }
+        snprintf(path, sizeof path, "%s_amplitude_%s.svg", P->prefix, k ? "alpha" : "lambda");
+        cell_mkdirs(path);
+        if (lce_svg_plot_write(path, &pl) != LCE_OK) { fprintf(stderr, "lce-cell: cannot write %s\n", path); rc = CELL_EFAIL; }
+        else printf("%s: %d cells\n", path, ser.n);
+    }
+    return rc;
+}
+
 int cell_main(int argc, char **argv)
 {
     cell_params P;
@@ -1249,6 +1309,7 @@ int cell_main(int argc, char **argv)
     int rc = cell_parse_args(&P, argc, argv);
     if (rc < 0) return 0;
     if (rc) return rc;
+    if (P.plot_cells) return cell_plot_cells(&P);
     if ((rc = cell_base_load(&B, P.base))) { free(B.text); return rc; }
     S = (cell_state *)calloc(1, sizeof *S);
     if (!S) { free(B.text); return CELL_EFAIL; }

@@ -268,6 +268,28 @@ static void test_search(void)
     CHECK(rc == 1);
 }
 
+/* --plot-cells: two SVGs from a cells CSV (rows in any order), bad input refused */
+static void test_plot_cells(void)
+{
+    char csv[700], prefix[700], *svg;
+    snprintf(csv, sizeof csv, "%s", path_in("cells.csv"));
+    snprintf(prefix, sizeof prefix, "%s/p/cells", g_dir);
+    put("cells.csv", "lambda_s,alpha,a1_over_t,a2_over_t,amplitude_over_t,energy_density,mesh\n"
+                     "2,0.05,1.5,3.12,0.39,1.5766,15x31x11\n1.44,0.05,1.46,3.14,0.21,1.5,15x31x11\n"
+                     "2.15,0.3,1.1,3.24,0.33,1.6,11x32x11\n2.15,0.05,1.4,3.0,0.45,1.6,14x30x11\n", 0);
+    CHECK(run_cell("--plot-cells", csv, "--prefix", prefix, (char *)NULL) == 0);
+    svg = cell_read_text(path_in("p/cells_amplitude_lambda.svg"), NULL);
+    CHECK(svg && strstr(svg, "<svg") && strstr(svg, "lambda_s") && strstr(svg, "alpha = 0.05"));
+    free(svg);
+    svg = cell_read_text(path_in("p/cells_amplitude_alpha.svg"), NULL);
+    CHECK(svg && strstr(svg, "<svg") && strstr(svg, "alpha"));
+    free(svg);
+    put("bad.csv", "lambda_s,alpha,a1_over_t,a2_over_t,amplitude_over_t,energy_density,mesh\n2,0.05,x\n", 0);
+    snprintf(csv, sizeof csv, "%s", path_in("bad.csv"));
+    CHECK(run_cell("--plot-cells", csv, "--prefix", prefix, (char *)NULL) == 1);
+    CHECK(run_cell("--plot-cells", csv, "--plan", "--prefix", prefix, (char *)NULL) == 2);
+}
+
 static void test_errors(void)
 {
     char fem[700], base[700];
@@ -325,6 +347,7 @@ int main(void)
     test_estimate();
     test_search();
     test_errors();
+    test_plot_cells();
     if (!th_fail) { snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir); if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", g_dir); }
     else fprintf(stderr, "test files kept in %s\n", g_dir);
     return TEST_REPORT();
