@@ -647,6 +647,11 @@ static void test_crease(void)
     lce_fem_relax(&fem, &m, &so, &st);
     a242 = amp_t(&fem);
     CHECK_MSG(a242 > 0.10, "creased at lambda_s = 2.42: amp/t = %g", a242);
+    {   /* the crease is a cusp: its curvature is set by the mesh (kappa ~ 1/h; flat: ~0) */
+        double k = lce_fem_surface_curvature(&fem, NULL) * o.L[2];
+        printf("crease 30x1x31 at 2.42: max surface curvature kappa t = %.2f (t/h = 30)\n", k);
+        CHECK_MSG(k > 5, "crease curvature kappa t = %g, want a cusp (> 5)", k);
+    }
     m.lambda_s = 2.15;
     lce_fem_solver_reset(&fem);
     lce_fem_relax(&fem, &m, &so, &st);
