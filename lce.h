@@ -1,4 +1,4 @@
-/* lce.h - v0.2.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.3.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -95,6 +95,9 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.3.0  vol_element: a fraction of the bulk term per element (the element-volume modes of
+            the nodal term with relaxed laws, 8.2); etol, the static solver's energy test;
+            lce_fem_surface_curvature.
      0.2.0  lce.h is the only source; API block of short contracts; smooth variational relaxed
             law (7.6); static solver (8.3b); compressed, annotated PNG; atomic writers;
             little-endian files; the scene moves to the lce-fem driver (see README changelog).
@@ -114,9 +117,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 2
+#define LCE_VERSION_MINOR 3
 #define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.2.0"
+#define LCE_VERSION_STRING "0.3.0"
 
 #include <stddef.h>
 #include <stdint.h>
