@@ -864,9 +864,9 @@ typedef struct lce_fem_pattern {
     lce_fem_mode_t mode[2]; /* the two strongest Fourier modes (k and -k counted once) */
 } lce_fem_pattern_t;
 /* largest principal curvature |kappa| of the deformed top surface (1/length; central differences
-   of the top nodes' positions, periodic) and the top node (i, j) where it is; for ny = 1 the x-z
-   profile's curvature. A smooth pattern's value converges under refinement; a crease's grows
-   like 1/h. ij may be NULL. */
+   of the top nodes' positions, periodic) and the top node (i, j) where it is; for ny <= 2 the x-z
+   profile's curvature. A smooth pattern's value converges under refinement; a crease (a fold of
+   the surface onto itself) gives values of order 1/h and above. ij may be NULL. */
 LCEDEF double lce_fem_surface_curvature(const lce_fem_t *fem, int ij[2]);
 /* 2D DFT (O(nx ny (nx + ny)), allocates) of h[j nx + i] on a periodic Lx x Ly grid */
 LCEDEF lce_result lce_fem_pattern(lce_fem_pattern_t *out, const double *hgt, int nx, int ny,

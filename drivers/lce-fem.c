@@ -419,7 +419,7 @@ static void summary_write(run *R, FILE *u, int full, const lce_fem_pattern_t *pa
     {
         int ij[2];
         double k = lce_fem_surface_curvature(&R->fem, ij);
-        fprintf(u, "surface curvature: max |kappa| t = %.4f at top node (%d, %d); h/t = %.4f (a crease's grows like t/h)\n",
+        fprintf(u, "surface curvature: max |kappa| t = %.4f at top node (%d, %d); h/t = %.4f (a crease: of order t/h and above)\n",
                 k * R->fem.L[2], ij[0], ij[1], R->fem.h[0] / R->fem.L[2]);
     }
     onset_report(R, u, "");
