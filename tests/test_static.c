@@ -307,6 +307,57 @@ static void test_resume_and_count(void)
     lce_fem_free(&fem);
 }
 
+/* etol: the energy test stops a stage whose residual target is out of reach (ftol 1e-16), with
+   converged = 2, at an energy within etol-ish of the converged one; off (0), the same run hits
+   max_steps; an interrupted etol run packed and resumed is bitwise the unbroken one */
+static void test_etol(void)
+{
+    lce_fem_t fem;
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 16, 0.1, 16, 1, 17);
+    lce_material_t m = nhs(2.0);
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_fem_static_options_t sp = lce_fem_static_options_default();
+    lce_fem_static_t A, B;
+    lce_fem_stats_t st;
+    double *u0, *u1, *buf, Eref;
+    long ev = 0, ev1 = 0, ev2 = 0, n;
+    lce_fem_create(&fem, &o);
+    noise(&fem, 0.03, 21);
+    u0 = (double *)malloc(3 * fem.nnodes * sizeof(double));
+    u1 = (double *)malloc(3 * fem.nnodes * sizeof(double));
+    memcpy(u0, fem.u, 3 * fem.nnodes * sizeof(double));
+    so.ftol = 1e-11; so.max_steps = 100000;
+    CHECK(lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, NULL) == LCE_OK && st.converged == 1);
+    Eref = st.energy;
+    memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+    so.ftol = 1e-16; so.max_steps = 3000; so.etol = 1e-9; so.ewindow = 20;
+    lce_fem_static_create(&A, &fem, &sp);
+    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &A, &st, &ev) == LCE_OK);
+    CHECK_MSG(st.converged == 2 && ev < 3000, "etol stop: converged %d after %ld evaluations", st.converged, ev);
+    CHECK_MSG(fabs(st.energy - Eref) <= 1e-8 * fabs(Eref), "etol stop at E %.15g, converged E %.15g", st.energy, Eref);
+    memcpy(u1, fem.u, 3 * fem.nnodes * sizeof(double));
+    /* interrupted at 25 evaluations (inside an etol window), packed, resumed */
+    memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+    lce_fem_static_reset(&A);
+    so.max_steps = 25;
+    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &A, &st, &ev1) == LCE_ERR_NOCONV);
+    n = lce_fem_static_pack_size(&A, 1);
+    buf = (double *)malloc(n * sizeof(double));
+    lce_fem_static_pack(&A, 1, buf);
+    lce_fem_static_create(&B, &fem, &sp);
+    CHECK(lce_fem_static_unpack(&B, buf, n) == LCE_OK && B.ev_mark == A.ev_mark && B.e_mark == A.e_mark);
+    so.max_steps = 3000;
+    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &B, &st, &ev2) == LCE_OK && st.converged == 2);
+    CHECK(ev1 + ev2 == ev && memcmp(u1, fem.u, 3 * fem.nnodes * sizeof(double)) == 0);
+    /* off: the unreachable ftol runs to max_steps */
+    memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+    so.etol = 0; so.max_steps = 400;
+    CHECK(lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, NULL) == LCE_ERR_NOCONV && st.converged == 0);
+    free(buf); free(u0); free(u1);
+    lce_fem_static_free(&A); lce_fem_static_free(&B);
+    lce_fem_free(&fem);
+}
+
 int main(void)
 {
     test_fft();
@@ -317,5 +368,6 @@ int main(void)
     test_forces_only();
     test_threads();
     test_resume_and_count();
+    test_etol();
     return TEST_REPORT();
 }
