@@ -141,6 +141,10 @@ int main(int argc, char **argv)
         return TEST_REPORT();
     }
     if (lce_tab_load(&t1, p1, err, sizeof err) != LCE_OK) t1 = NULL;
+    /* the comparison routes are the cubic interpolation of the tables: pin it (a .lces beside a
+       table is otherwise its default evaluation, and "cubic" would be the smooth route again) */
+    lce_tab_set_interp(t, LCE_TAB_CUBIC);
+    if (t1) lce_tab_set_interp(t1, LCE_TAB_CUBIC);
 
     /* [1] held-out accuracy */
     {
