@@ -272,7 +272,7 @@ static double microstructure_fraction(run *R, double far_deg)
 }
 
 /* range of the element volume changes J and (nodal bulk term) of the nodal ones, jr[0..3];
-   0, or -2 when out of memory. Wide element J with nodal J near 1 are the element-volume modes
+   0, or -2 when out of memory or an element fails. Wide element J with nodal J near 1 are the element-volume modes
    of lce.h section 8.2 (vol_element suppresses them). */
 static int volume_ranges(run *R, double jr[4])
 {
@@ -718,7 +718,7 @@ static int finish(run *R)
     if (write_outputs(R)) rc = CLI_FAIL;
     if (lce_law_has_director(&R->mat)) frac = microstructure_fraction(R, R->sc.director_far);
     if (frac < -1.5) { cli_err("out of memory (director fields)"); rc = CLI_FAIL; frac = -1; }
-    if (volume_ranges(R, jr) != 0) { cli_err("out of memory (element fields)"); rc = CLI_FAIL; }
+    if (volume_ranges(R, jr) != 0) { cli_err("cannot compute the element volume changes (out of memory or a failed element)"); rc = CLI_FAIL; }
     summary_write(R, stdout, 0, &pat, E, frac, jr);
     if (R->sc.summary) {
         cli_file cf;
