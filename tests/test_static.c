@@ -263,6 +263,25 @@ static void test_threads(void)
 #endif
 }
 
+/* from u0, run A for 25 evaluations (interrupted: LCE_ERR_NOCONV), pack it with its memory into
+   *buf (allocated) and create a fresh state B to unpack it into; returns the packed size */
+static long interrupt_and_pack(lce_fem_t *fem, const lce_material_t *m, lce_fem_solve_options_t *so,
+                               const lce_fem_static_options_t *sp, lce_fem_static_t *A, lce_fem_static_t *B,
+                               const double *u0, long *ev1, double **buf)
+{
+    lce_fem_stats_t st;
+    long n;
+    memcpy(fem->u, u0, 3 * fem->nnodes * sizeof(double));
+    lce_fem_static_reset(A);
+    so->max_steps = 25;
+    CHECK(lce_fem_minimize(fem, m, so, sp, A, &st, ev1) == LCE_ERR_NOCONV);
+    n = lce_fem_static_pack_size(A, 1);
+    *buf = (double *)malloc(n * sizeof(double));
+    lce_fem_static_pack(A, 1, *buf);
+    lce_fem_static_create(B, fem, sp);
+    return n;
+}
+
 /* interrupted after 25 evaluations, packed (with memory), unpacked into a fresh state, resumed:
    bitwise the uninterrupted run, same total count; the evaluation count is fem->steps' increase */
 static void test_resume_and_count(void)
@@ -288,14 +307,7 @@ static void test_resume_and_count(void)
     CHECK(ev == fem.steps - steps0 && ev == A.evals && ev >= A.iter + 1);
     memcpy(u1, fem.u, 3 * fem.nnodes * sizeof(double));
     /* interrupted run */
-    memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
-    lce_fem_static_reset(&A);
-    so.max_steps = 25;
-    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &A, &st, &ev1) == LCE_ERR_NOCONV);
-    n = lce_fem_static_pack_size(&A, 1);
-    buf = (double *)malloc(n * sizeof(double));
-    lce_fem_static_pack(&A, 1, buf);
-    lce_fem_static_create(&B, &fem, &sp);
+    n = interrupt_and_pack(&fem, &m, &so, &sp, &A, &B, u0, &ev1, &buf);
     CHECK(lce_fem_static_unpack(&B, buf, n) == LCE_OK);
     CHECK(lce_fem_static_unpack(&B, buf, n - 1) == LCE_ERR_FORMAT);
     so.max_steps = 100000;
@@ -337,14 +349,7 @@ static void test_etol(void)
     CHECK_MSG(fabs(st.energy - Eref) <= 1e-8 * fabs(Eref), "etol stop at E %.15g, converged E %.15g", st.energy, Eref);
     memcpy(u1, fem.u, 3 * fem.nnodes * sizeof(double));
     /* interrupted at 25 evaluations (inside an etol window), packed, resumed */
-    memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
-    lce_fem_static_reset(&A);
-    so.max_steps = 25;
-    CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &A, &st, &ev1) == LCE_ERR_NOCONV);
-    n = lce_fem_static_pack_size(&A, 1);
-    buf = (double *)malloc(n * sizeof(double));
-    lce_fem_static_pack(&A, 1, buf);
-    lce_fem_static_create(&B, &fem, &sp);
+    n = interrupt_and_pack(&fem, &m, &so, &sp, &A, &B, u0, &ev1, &buf);
     CHECK(lce_fem_static_unpack(&B, buf, n) == LCE_OK && B.ev_mark == A.ev_mark && B.e_mark == A.e_mark);
     so.max_steps = 3000;
     CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &B, &st, &ev2) == LCE_OK && st.converged == 2);
