@@ -66,12 +66,6 @@ static void usage(FILE *fp)
 
 /* ==== the run =================================================================================== */
 static volatile int g_stop = 0;
-static void on_sigint(int sig)
-{
-    (void)sig;
-    g_stop = 1;
-    signal(SIGINT, SIG_DFL); /* a second Ctrl-C kills at once */
-}
 
 static double now_s(void)
 {
@@ -825,7 +819,7 @@ static int fem_main(run *R, int argc, char **argv)
         fputc('\n', R->log);
         fprintf(R->log, "# trace:  stage %s step energy kinetic max_force/(mu h^2) amplitude/thickness\n", param_name(R));
     }
-    signal(SIGINT, on_sigint);
+    cli_catch_interrupts(&g_stop); /* a second Ctrl-C, a second later, kills at once */
     R->steps_at_start = R->total_steps + R->fem.steps;
     R->solve.stop = &g_stop;
     R->solve.monitor = monitor;

@@ -15,7 +15,6 @@
 #define LCE_IMPLEMENTATION
 #include "lce.h"
 #include "lce_cli.h"
-#include <signal.h>
 #include <time.h>
 #ifdef _OPENMP
 #include <omp.h>
@@ -31,8 +30,7 @@ typedef struct params {
     int checkpoint;
 } params;
 
-static volatile sig_atomic_t g_interrupt = 0;
-static void on_signal(int s) { (void)s; g_interrupt = 1; }
+static volatile int g_interrupt = 0;
 
 static double now_s(void)
 {
@@ -358,8 +356,7 @@ static int relax_main(res_t *R, int argc, char **argv)
         }
         P.o.seed_table = R->seed_table;
     }
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
+    cli_catch_interrupts(&g_interrupt);
     memset(&pg, 0, sizeof pg);
     pg.t0 = pg.tstage = now_s();
     pg.quiet = P.quiet;

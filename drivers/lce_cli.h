@@ -19,6 +19,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <signal.h>
+#include <time.h>
 
 #if defined(__GNUC__)
 #define CLI_API static __attribute__((unused))
@@ -198,6 +200,48 @@ CLI_API int cli_file_commit(cli_file *f)
 CLI_API void cli_file_abort(cli_file *f)
 {
     if (f->fp) { fclose(f->fp); remove(f->tmp); f->fp = NULL; }
+}
+
+/* Interrupts: SIGINT and SIGTERM set *stop; the run stops at its next safe point, keeps its
+   checkpoint and exits 130. sigaction, not signal(): under strict C99 with _POSIX_C_SOURCE,
+   glibc's signal() has System V semantics (the handler is reset on delivery), and a sender that
+   signals both the process and its process group delivers two (coreutils timeout does): the
+   second then killed the run before it wrote its state. A repeat within a second of the first is
+   taken as such a duplicate and ignored; a later one (a second Ctrl-C) kills at once. */
+CLI_API volatile int *cli_stop_flag;
+CLI_API volatile sig_atomic_t cli_stop_seen;
+CLI_API volatile time_t cli_stop_time;
+CLI_API void cli_on_interrupt(int sig)
+{
+    time_t now = time(NULL);
+    if (cli_stop_seen && now - cli_stop_time > 1) {
+        signal(sig, SIG_DFL);
+        raise(sig);
+        return;
+    }
+    if (!cli_stop_seen) cli_stop_time = now;
+    cli_stop_seen = 1;
+    if (cli_stop_flag) *cli_stop_flag = 1;
+}
+CLI_API void cli_catch_interrupts(volatile int *stop)
+{
+    cli_stop_flag = stop;
+#if defined(__unix__) || defined(__APPLE__)
+    {
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = cli_on_interrupt;
+        sigemptyset(&sa.sa_mask);
+#ifdef SA_RESTART
+        sa.sa_flags = SA_RESTART; /* a write in progress is resumed, not failed with EINTR */
+#endif
+        sigaction(SIGINT, &sa, NULL);
+        sigaction(SIGTERM, &sa, NULL);
+    }
+#else
+    signal(SIGINT, cli_on_interrupt);
+    signal(SIGTERM, cli_on_interrupt);
+#endif
 }
 
 #endif

@@ -249,13 +249,16 @@ int main(void)
     expect(1, "--table", "$B/lce-stab --law r2 --table nonexistent.lcet");
     expect(1, "--info", "$B/lce-relax --info nonexistent.lcet");
     expect(1, "stdin:1", "echo 1 0 0 | $B/lce-eval --law r2 --table tiny.lcet");
-    if (drv_have_timeout) { /* SIGINT during a build: 130, the message, the checkpoint kept. A signal
-                               that lands before lce-relax installed its handler (a starved start
-                               on a loaded machine) kills it silently: then try again, later. */
+    if (drv_have_timeout) { /* SIGINT during a build: 130, the message, the checkpoint kept. timeout
+                               signals the child and then its process group, so the child gets two
+                               SIGINTs microseconds apart: the handler must survive the first (it did
+                               not with glibc's System V signal() under -std=c99, and CI lost the run
+                               to the second). A signal that lands before lce-relax installed its
+                               handler (a starved start) kills it silently: then try again, later. */
         int k, rc = 0, ok = 0;
         for (k = 0; k < 3 && !ok; k++) {
             rc = drv_run("rm -f big.lcet.ckpt; timeout --preserve-status -s INT %d $B/lce-relax -q --grid 11,11,11,11 -o big.lcet", 3 << k);
-            ok = rc == 130 && drv_has("err.txt", "interrupted") && !drv_sanitizer();
+            ok = rc == 130 && drv_has("err.txt", "interrupted") && drv_exists("big.lcet.ckpt") && !drv_sanitizer();
         }
         CHECK_MSG(ok, "SIGINT during lce-relax: exit %d, 'interrupted' %s", rc, drv_has("err.txt", "interrupted") ? "printed" : "missing");
     }
@@ -270,7 +273,6 @@ int main(void)
         damaged_table("tiny.lcet", "bigls.lcet", 64, 1e300);
         damaged_table("tiny.lcet", "negalpha.lcet", 72, -1.0);
         damaged_table("tiny.lcet", "nanmu.lcet", 56, NAN);
-        printf("tables: the next 5 cases need lce_tab_load to check values and parameters (pending in lce.h)\n");
         expect(1, "nanP.lcet", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law r2 --table nanP.lcet");
         expect(1, "infM.lcet", "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law r2 --table infM.lcet");
         expect(1, "bigls.lcet", "$B/lce-relax --info bigls.lcet");
