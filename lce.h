@@ -722,6 +722,10 @@ LCEDEF lce_result lce_fem_element_fields(lce_fem_t *fem, const lce_material_t *m
 LCEDEF double lce_fem_dt_stable(const lce_fem_t *fem, const lce_material_t *m, double rho, double c);
 /* add uniform noise in [-amp, amp] (length units) to every component of every free node */
 LCEDEF void lce_fem_perturb(lce_fem_t *fem, double amp, lce_rng_t *rng);
+/* add a surface wave to the vertical displacement of the free nodes: amp (length units) times
+   cos(2 pi (i X/Lx + j Y/Ly)), fading linearly from the top (z = 0) to the clamped bottom. Two waves
+   (1, 1) and (-1, 1) seed the cross-hatch 2 cos(2 pi X/Lx) cos(2 pi Y/Ly); one seeds a stripe. */
+LCEDEF void lce_fem_perturb_wave(lce_fem_t *fem, double amp, int i, int j);
 
 typedef struct lce_fem_stats {
     long steps;        /* steps since the solver reset */
@@ -6890,6 +6894,18 @@ LCEDEF void lce_fem_perturb(lce_fem_t *fem, double amp, lce_rng_t *rng)
     for (a = 0; a < fem->nnodes; a++) {
         if (lce_fem_node_fixed(fem, a)) continue;
         for (q = 0; q < 3; q++) fem->u[3 * a + q] += amp * (2.0 * lce_rng_uniform(rng) - 1.0);
+    }
+}
+
+LCEDEF void lce_fem_perturb_wave(lce_fem_t *fem, double amp, int i, int j)
+{
+    long a;
+    for (a = 0; a < fem->nnodes; a++) {
+        double X[3];
+        if (lce_fem_node_fixed(fem, a)) continue;
+        lce_fem_node_ref(fem, a, X);
+        fem->u[3 * a + 2] += amp * (1.0 + X[2] / fem->L[2]) *
+                             cos(2.0 * LCE__PI * ((double)i * X[0] / fem->L[0] + (double)j * X[1] / fem->L[1]));
     }
 }
 

@@ -603,6 +603,11 @@ static int run_stages(run *R, int mid)
         set_param(R, R->params[s]);
         if (!mid) {
             lce_fem_solver_reset(&R->fem);
+            if (s == 0) {
+                int w;
+                for (w = 0; w < R->sc.nwave; w++)
+                    lce_fem_perturb_wave(&R->fem, R->sc.wave_amp * R->fem.L[2], R->sc.wave_ij[2 * w], R->sc.wave_ij[2 * w + 1]);
+            }
             if (R->sc.noise > 0 && (s == 0 || (R->sc.noise_each_stage && s < R->nload))) {
                 lce_rng_t rng;
                 lce_rng_split(&rng, (uint64_t)R->sc.seed, (uint64_t)s);

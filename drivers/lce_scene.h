@@ -39,6 +39,9 @@ typedef struct scene {
     double fire_dtmax;
     double noise;
     int noise_each_stage;
+    char wave[PATH_MAX_SCENE];   /* "A i1 j1 [i2 j2 ...]" as given; parsed into: */
+    double wave_amp;             /*   amplitude [units of Lz] */
+    int wave_ij[8], nwave;       /*   up to 4 integer wave vectors (i, j) of the box */
     unsigned long long seed;
     char start[PATH_MAX_SCENE];
     char out[PATH_MAX_SCENE];
@@ -54,7 +57,7 @@ typedef struct scene {
     const char *name;            /* the scene file's name (messages) */
 } scene_t;
 
-enum { T_DBL, T_INT, T_LONG, T_U64, T_BOOL, T_ENUM, T_STR, T_VEC3 };
+enum { T_DBL, T_INT, T_LONG, T_U64, T_BOOL, T_ENUM, T_STR, T_VEC3, T_TEXT }; /* T_TEXT: words, checked in scene_resolve */
 enum { OPEN_LO = 1, OPEN_HI = 2 };   /* range ends that are excluded */
 typedef struct choice { const char *name; int value; } choice_t;
 typedef struct key {
@@ -128,6 +131,7 @@ static const key_t keys[] = {
     K("fire_dtmax", fire_dtmax, T_DBL, "1.6", NULL, 0, 4, OPEN_LO, NULL, "largest FIRE step in units of the stable dt"),
     K("noise", noise, T_DBL, "1e-3", NULL, 0, 0.5, OPEN_HI, NULL, "seeded random perturbation of free nodes, in units of hz"),
     K("noise_each_stage", noise_each_stage, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: perturb at every loading stage; 0: only at the start"),
+    K("wave", wave, T_TEXT, NULL, "none", 0, 0, 0, NULL, "A i1 j1 [i2 j2 ..]: seed u_z += A Lz cos(2pi(i X/Lx + j Y/Ly)) at the start (A 1 1 -1 1: cross-hatch)"),
     K("seed", seed, T_U64, "1", NULL, 0, 0, 0, NULL, "random seed (unsigned 64-bit integer)"),
     K("start", start, T_STR, "reference", NULL, 0, 0, 0, ch_start, "reference, or a checkpoint to start from (its u, not its protocol)"),
     K("out", out, T_STR, NULL, "<scene name>", 0, 0, 0, NULL, "output prefix: <out>.log, <out>_summary.txt, <out>_height.csv/.png, ..."),
@@ -186,6 +190,7 @@ static void key_range(const key_t *k, char *b, size_t n)
     case T_BOOL: snprintf(b, n, "0 | 1"); return;
     case T_U64: snprintf(b, n, "integer >= 0"); return;
     case T_STR: snprintf(b, n, "a path"); return;
+    case T_TEXT: snprintf(b, n, "see meaning"); return;
     case T_VEC3: snprintf(b, n, "x y z, not all 0"); return;
     default: break;
     }
@@ -233,7 +238,7 @@ static int key_parse(scene_t *s, const key_t *k, const char *v, char *err, size_
         *(unsigned long long *)dst = x;
         return 0;
     }
-    case T_STR:
+    case T_STR: case T_TEXT:
         if (strlen(v) >= PATH_MAX_SCENE - 64) { snprintf(err, en, "%s: path longer than %d characters", k->name, PATH_MAX_SCENE - 64); return -1; }
         strcpy(dst, v);
         return 0;
@@ -354,6 +359,27 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
     if (s->solver == LCE_FEM_DAMPED && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = damped");
     if (s->volumetric == LCE_FEM_VOL_ELEMENT && s->vol_element > 0)
         SCENE_ERR(given(s, "vol_element"), "vol_element has no effect with volumetric = element (all of the bulk term is per element)");
+    if (given(s, "wave")) { /* amplitude, then 1 to 4 integer pairs */
+        const char *c = s->wave;
+        char *e;
+        int m = 0;
+        s->wave_amp = strtod(c, &e);
+        if (e == c || !(fabs(s->wave_amp) < 0.5)) SCENE_ERR(given(s, "wave"), "wave = '%.100s': the first number is the amplitude in units of Lz, |A| < 0.5", s->wave);
+        for (c = e;;) {
+            long v;
+            while (*c == ' ') c++;
+            if (!*c) break;
+            v = strtol(c, &e, 10);
+            if (e == c || (*e && *e != ' ') || v < -1000 || v > 1000 || m >= 8)
+                SCENE_ERR(given(s, "wave"), "wave = '%.100s': after the amplitude, 1 to 4 pairs of integers i j in [-1000, 1000]", s->wave);
+            s->wave_ij[m++] = (int)v;
+            c = e;
+        }
+        if (m == 0 || m % 2) SCENE_ERR(given(s, "wave"), "wave = '%.100s': after the amplitude, 1 to 4 pairs of integers i j", s->wave);
+        s->nwave = m / 2;
+        if (s->n[1] == 1) for (m = 0; m < s->nwave; m++)
+            if (s->wave_ij[2 * m + 1]) SCENE_ERR(given(s, "wave"), "wave: j = %d with ny = 1 (plane strain has no y-variation)", s->wave_ij[2 * m + 1]);
+    }
     if (!s->checkpoint && given(s, "checkpoint_every")) SCENE_ERR(given(s, "checkpoint_every"), "checkpoint_every has no effect with checkpoint = 0");
     if (!s->log && given(s, "log_every")) SCENE_ERR(given(s, "log_every"), "log_every has no effect with log = 0");
     if (!s->out[0]) {

@@ -191,6 +191,31 @@ static void test_vol_element(void)
     }
 }
 
+/* the seeding waves: (1, 1) + (-1, 1) is the cross-hatch 2 A cos(2 pi x/Lx) cos(2 pi y/Ly) on top,
+   fading linearly to zero at the clamped bottom; only u_z moves */
+static void test_perturb_wave(void)
+{
+    lce_fem_mesh_options_t o = mesh(0.6, 0.9, 0.2, 12, 18, 5);
+    lce_fem_t fem;
+    const double A = 0.01, tp = 2 * 3.14159265358979323846;
+    double err = 0, uxy = 0;
+    long a;
+    lce_fem_create(&fem, &o);
+    lce_fem_perturb_wave(&fem, A, 1, 1);
+    lce_fem_perturb_wave(&fem, A, -1, 1);
+    for (a = 0; a < fem.nnodes; a++) {
+        double X[3], want;
+        lce_fem_node_ref(&fem, a, X);
+        want = lce_fem_node_fixed(&fem, a) ? 0.0 : 2 * A * (1 + X[2] / o.L[2]) * cos(tp * X[0] / o.L[0]) * cos(tp * X[1] / o.L[1]);
+        if (fabs(fem.u[3 * a + 2] - want) > err) err = fabs(fem.u[3 * a + 2] - want);
+        uxy += fabs(fem.u[3 * a]) + fabs(fem.u[3 * a + 1]);
+    }
+    CHECK_MSG(err < 1e-15 && uxy == 0, "cross-hatch seed: max |u_z - 2A cos cos s(z)| = %g, sum |u_x| + |u_y| = %g", err, uxy);
+    CHECK(fem.u[3 * lce_fem_node(&fem, 0, 0, 0) + 2] == 0);                         /* clamped bottom */
+    CHECK(fabs(fem.u[3 * lce_fem_node(&fem, 0, 0, fem.nz - 1) + 2] - 2 * A) < 1e-15); /* crest */
+    lce_fem_free(&fem);
+}
+
 /* surface curvature of a prescribed top surface z = A cos(k x) (cos(k y)): A k^2 at the crest,
    to the central differences' (k h)^2 / 12 */
 static void test_curvature(void)
@@ -745,6 +770,7 @@ int main(void)
     g_beta = 0;
     test_vol_element();
     test_curvature();
+    test_perturb_wave();
     test_plugin_law();
     test_patch(LCE_FEM_VOL_NODAL);
     test_patch(LCE_FEM_VOL_ELEMENT);
