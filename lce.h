@@ -7341,7 +7341,7 @@ static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, const lce_fem_t *
         LCE_FREE(st->factors); st->factors = NULL;
         if (sz < 134217728.0) st->factors = (double *)LCE_MALLOC((size_t)sz * sizeof(double));
         if (st->factors)
-            for (qq = 0; qq < ny; qq++) for (pp = 0; pp < nx; pp++) {
+            for (qq = 0; qq < ny; qq++) for (pp = 0; pp <= nx / 2; pp++) {  /* the half the apply uses */
                 double *L = st->factors + (size_t)(pp + nx * qq) * 6 * nzf * 12;
                 if (!lce__fst_mode_factor(st, fem, pp, qq, L, nzf)) L[0] = -1;
             }
@@ -7586,12 +7586,16 @@ static long lce__fst_maxprime(long n)
     return mx;
 }
 
-/* z = P^-1 r (z may not alias r); clamped nodes get 0. The lines of each FFT pass and the modes
-   are independent: with OpenMP they are shared among threads, each line computed the same way
-   whatever the thread count (bitwise the same result). */
+/* z = P^-1 r (z may not alias r); clamped nodes get 0. The input is real, so its spectrum is
+   Hermitian, X(-p, -q) = conj X(p, q): only the half p = 0 .. nx/2 is transformed along y and solved,
+   and the real lines along x go through the complex FFT in pairs (one as the real, one as the
+   imaginary part, separated by that symmetry; inversely, two Hermitian lines give two real ones):
+   half the FFT work and half the band solves of a full complex transform. The lines of each pass
+   and the modes are independent: with OpenMP they are shared among threads, each computed the
+   same way whatever the thread count (bitwise the same result). */
 static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *rin, double *z)
 {
-    long nx = fem->nx, ny = fem->ny, nz = fem->nz, mx = nx > ny ? nx : ny, nl, L;
+    long nx = fem->nx, ny = fem->ny, nz = fem->nz, mx = nx > ny ? nx : ny, hx = nx / 2, nl = nz * ny * 3, L;
     double *Xr = st->hre, *Xi = st->him, *Yr = st->hre + st->n3, *Yi = st->him + st->n3;
     double inv = 1.0 / (double)(nx * ny);
     int nzf = (int)(nz - 1 - fem->clamp_top), nthr = st->nthr, par = fem->ntets >= 20000 && st->factors;
@@ -7600,100 +7604,102 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
 #pragma omp parallel num_threads(nthr) if (par)
 #endif
     {
-        int tid = 0;
-        double *buf, *lr, *li, *zero, *tmp, *x;
+        double *buf, *lr, *li, *ar, *ai, *tmp, *x;
         long i, j, k, pp, q, c, f, t;
 #ifdef _OPENMP
-        tid = omp_get_thread_num();
+        int tid = omp_get_thread_num();
+#else
+        int tid = 0;
 #endif
-        /* zero: the imaginary part of the real input, read with stride 3; tmp: FFT work */
+        /* tmp: FFT work; ar, ai: a line's input */
         buf = st->line + (size_t)st->linesz * tid;
-        lr = buf; li = buf + mx; zero = buf + 2 * mx; tmp = buf + 5 * mx; x = buf + st->linesz - 12 * nz;
-        for (i = 0; i < 3 * mx; i++) zero[i] = 0;
-        /* forward along x (real input): X(p, j, k) = sum_i r(i) e^{-i theta_p i} */
-        nl = nz * ny * 3;
+        lr = buf; li = buf + mx; ar = buf + 2 * mx; ai = buf + 3 * mx; tmp = buf + 5 * mx; x = buf + st->linesz - 12 * nz;
+        /* forward along x, lines L0 = 2 m and L1 = 2 m + 1 (L = c + 3 (j + ny k)) as one complex
+           line a = r0 + i r1: R0(p) = (A(p) + conj A(-p)) / 2, R1(p) = (A(p) - conj A(-p)) / 2i */
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (L = 0; L < nl; L++) {
-            long b;
-            c = L % 3; j = (L / 3) % ny; k = L / (3 * ny);
-            b = 3 * nx * (j + ny * k) + c;
-            lce__fst_fft(st->blue[0], nx, rin + b, zero, 3, lr, li, st->twx, -1, tmp);
-            for (pp = 0; pp < nx; pp++) { Xr[b + 3 * pp] = lr[pp]; Xi[b + 3 * pp] = li[pp]; }
+        for (L = 0; L < nl; L += 2) {
+            long b0 = 3 * nx * ((L / 3) % ny + ny * (L / (3 * ny))) + L % 3, L1 = L + 1, b1 = -1;
+            if (L1 < nl) b1 = 3 * nx * ((L1 / 3) % ny + ny * (L1 / (3 * ny))) + L1 % 3;
+            for (i = 0; i < nx; i++) { ar[i] = rin[b0 + 3 * i]; ai[i] = b1 >= 0 ? rin[b1 + 3 * i] : 0.0; }
+            lce__fst_fft(st->blue[0], nx, ar, ai, 1, lr, li, st->twx, -1, tmp);
+            for (pp = 0; pp <= hx; pp++) {
+                long np = (nx - pp) % nx;
+                Xr[b0 + 3 * pp] = 0.5 * (lr[pp] + lr[np]); Xi[b0 + 3 * pp] = 0.5 * (li[pp] - li[np]);
+                if (b1 >= 0) { Xr[b1 + 3 * pp] = 0.5 * (li[pp] + li[np]); Xi[b1 + 3 * pp] = -0.5 * (lr[pp] - lr[np]); }
+            }
         }
-        /* along y */
+        /* along y, the half p = 0 .. nx/2 */
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (L = 0; L < nz * nx * 3; L++) {
+        for (L = 0; L < nz * (hx + 1) * 3; L++) {
             long b;
-            c = L % 3; pp = (L / 3) % nx; k = L / (3 * nx);
+            c = L % 3; pp = (L / 3) % (hx + 1); k = L / (3 * (hx + 1));
             b = 3 * (pp + nx * ny * k) + c;
             lce__fst_fft(st->blue[1], ny, Xr + b, Xi + b, 3 * nx, lr, li, st->twy, -1, tmp);
             for (q = 0; q < ny; q++) { Yr[b + 3 * nx * q] = lr[q]; Yi[b + 3 * nx * q] = li[q]; }
         }
-        /* band solve per mode over the free layers k = 1 .. nzf; the input is real, so the mode
-           (-p, -q) is the complex conjugate of (p, q): solved once, copied after */
+        /* band solve per mode (p <= nx/2, all q) over the free layers k = 1 .. nzf; the clamped
+           layers (k = 0, and nz - 1 when the top is clamped) are zero */
 #ifdef _OPENMP
 #pragma omp for schedule(dynamic, 4)
 #endif
-        for (t = 0; t < nx * ny; t++) {
-            long cp, cq;
-            pp = t % nx; q = t / nx; cp = (nx - pp) % nx; cq = (ny - q) % ny;
-            if (cp + nx * cq < t) continue;
+        for (t = 0; t < (hx + 1) * ny; t++) {
+            long m0;
+            pp = t % (hx + 1); q = t / (hx + 1); m0 = pp + nx * q;
             for (f = 0; f < nzf; f++) for (c = 0; c < 3; c++) {
-                long a = 3 * (pp + nx * (q + ny * (f + 1))) + c;
+                long a = 3 * (m0 + nx * ny * (f + 1)) + c;
                 x[6 * f + c] = Yr[a]; x[6 * f + 3 + c] = Yi[a];
             }
             {
                 /* factors stored (parallel), else factored here in st->band (serial: par = 0) */
-                const double *Lf = st->factors ? st->factors + (size_t)t * 6 * nzf * 12 : st->band;
+                const double *Lf = st->factors ? st->factors + (size_t)m0 * 6 * nzf * 12 : st->band;
                 int ok = st->factors ? 1 : lce__fst_mode_factor(st, fem, pp, q, st->band, nzf);
                 /* not positive definite cannot happen with the PSD-projected tangent; else identity */
                 if (ok && Lf[0] > 0) lce__fst_mode_solve(Lf, x, nzf);
             }
             for (f = 0; f < nzf; f++) for (c = 0; c < 3; c++) {
-                long a = 3 * (pp + nx * (q + ny * (f + 1))) + c;
+                long a = 3 * (m0 + nx * ny * (f + 1)) + c;
                 Yr[a] = x[6 * f + c]; Yi[a] = x[6 * f + 3 + c];
             }
-        }
-#ifdef _OPENMP
-#pragma omp for schedule(static)
-#endif
-        for (t = 0; t < nx * ny; t++) {
-            long cp, cq;
-            pp = t % nx; q = t / nx; cp = (nx - pp) % nx; cq = (ny - q) % ny;
-            if (cp + nx * cq < t)
-                for (f = 0; f < nzf; f++) for (c = 0; c < 3; c++) {
-                    long a = 3 * (pp + nx * (q + ny * (f + 1))) + c, b2 = 3 * (cp + nx * (cq + ny * (f + 1))) + c;
-                    Yr[a] = Yr[b2]; Yi[a] = -Yi[b2];
-                }
             for (c = 0; c < 3; c++) {
-                Yr[3 * t + c] = Yi[3 * t + c] = 0;
-                if (fem->clamp_top) Yr[3 * (t + nx * ny * (nz - 1)) + c] = Yi[3 * (t + nx * ny * (nz - 1)) + c] = 0;
+                Yr[3 * m0 + c] = Yi[3 * m0 + c] = 0;
+                if (fem->clamp_top) Yr[3 * (m0 + nx * ny * (nz - 1)) + c] = Yi[3 * (m0 + nx * ny * (nz - 1)) + c] = 0;
             }
         }
-        /* inverse along y (+ sign) into X, then along x into z (real part), / (nx ny) */
+        /* inverse along y (+ sign) into X, the half p = 0 .. nx/2 */
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (L = 0; L < nz * nx * 3; L++) {
+        for (L = 0; L < nz * (hx + 1) * 3; L++) {
             long b;
-            c = L % 3; pp = (L / 3) % nx; k = L / (3 * nx);
+            c = L % 3; pp = (L / 3) % (hx + 1); k = L / (3 * (hx + 1));
             b = 3 * (pp + nx * ny * k) + c;
             lce__fst_fft(st->blue[1], ny, Yr + b, Yi + b, 3 * nx, lr, li, st->twy, 1, tmp);
             for (j = 0; j < ny; j++) { Xr[b + 3 * nx * j] = lr[j]; Xi[b + 3 * nx * j] = li[j]; }
         }
+        /* inverse along x of two Hermitian lines X0, X1 at once: a = X0 + i X1 (the half p > nx/2
+           from X(p) = conj X(nx - p)), inverse FFT, x0 = Re, x1 = Im; then / (nx ny) */
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (L = 0; L < nl; L++) {
-            long b;
-            c = L % 3; j = (L / 3) % ny; k = L / (3 * ny);
-            b = 3 * nx * (j + ny * k) + c;
-            lce__fst_fft(st->blue[0], nx, Xr + b, Xi + b, 3, lr, li, st->twx, 1, tmp);
-            for (i = 0; i < nx; i++) z[b + 3 * i] = lr[i] * inv * st->dinv[b + 3 * i];
+        for (L = 0; L < nl; L += 2) {
+            long b0 = 3 * nx * ((L / 3) % ny + ny * (L / (3 * ny))) + L % 3, L1 = L + 1, b1 = -1;
+            if (L1 < nl) b1 = 3 * nx * ((L1 / 3) % ny + ny * (L1 / (3 * ny))) + L1 % 3;
+            for (pp = 0; pp < nx; pp++) {
+                long sp = pp <= hx ? pp : nx - pp;
+                double s = pp <= hx ? 1.0 : -1.0;  /* conjugate for the upper half */
+                double r0 = Xr[b0 + 3 * sp], i0 = s * Xi[b0 + 3 * sp], r1 = 0, i1 = 0;
+                if (b1 >= 0) { r1 = Xr[b1 + 3 * sp]; i1 = s * Xi[b1 + 3 * sp]; }
+                ar[pp] = r0 - i1; ai[pp] = i0 + r1;
+            }
+            lce__fst_fft(st->blue[0], nx, ar, ai, 1, lr, li, st->twx, 1, tmp);
+            for (i = 0; i < nx; i++) {
+                z[b0 + 3 * i] = lr[i] * inv * st->dinv[b0 + 3 * i];
+                if (b1 >= 0) z[b1 + 3 * i] = li[i] * inv * st->dinv[b1 + 3 * i];
+            }
         }
     }
 }

@@ -828,6 +828,7 @@ static int cell_run_jobs(const cell_params *P, const cell_job *J, int n)
                 }
             }
             pid[i] = pid[nrun - 1]; who[i] = who[nrun - 1]; nrun--;
+            if (cell_stop) continue; /* an interrupted job is not done */
             ndone++;
             if (!P->quiet) {
                 double el = cell_now() - t0, left = ndone > 0 ? el / ndone * (n - ndone) : 0;

@@ -120,6 +120,89 @@ static void test_fft(void)
     }
 }
 
+/* the Fourier preconditioner's application (half spectrum, real lines in pairs) against a direct
+   reference: full 2D DFT by sums, every mode (p, q) solved with its own factor, inverse DFT, real
+   part; on even and odd nx, ny = 1 (plane strain) and a clamped top; plus the symmetry
+   <a, P^-1 b> = <b, P^-1 a> of a symmetric operator */
+static void test_fourier_apply(void)
+{
+    static const int cases[4][4] = {{8, 6, 5, 0}, {7, 5, 6, 0}, {9, 1, 7, 0}, {6, 7, 6, 1}};
+    int q;
+    for (q = 0; q < 4; q++) {
+        lce_fem_mesh_options_t o = mesh(0.08, 0.06, 0.05, cases[q][0], cases[q][1], cases[q][2]);
+        lce_fem_t fem;
+        lce_fem_static_t st;
+        lce_material_t m = nhs(1.6);
+        long nx, ny, nz, n3, a, pp, qq, i, j, k, c;
+        double *ra, *rb, *za, *zb, *ref, *Fr, *Fi, err = 0, mag = 0, ab = 0, ba = 0, nrm = 0;
+        int nzf;
+        o.clamp_top = cases[q][3];
+        lce_fem_create(&fem, &o);
+        nx = fem.nx; ny = fem.ny; nz = fem.nz; n3 = 3 * fem.nnodes;
+        nzf = (int)(nz - 1 - fem.clamp_top);
+        lce_fem_static_create(&st, &fem, NULL);
+        lce__fst_precond(&fem, &m, 0, st.dinv);
+        CHECK(lce__fst_fourier_setup(&st, &fem, &m) == LCE_OK);
+        ra = (double *)calloc((size_t)n3, sizeof(double)); rb = (double *)calloc((size_t)n3, sizeof(double));
+        za = (double *)calloc((size_t)n3, sizeof(double)); zb = (double *)calloc((size_t)n3, sizeof(double));
+        ref = (double *)calloc((size_t)n3, sizeof(double));
+        Fr = (double *)calloc((size_t)n3, sizeof(double)); Fi = (double *)calloc((size_t)n3, sizeof(double));
+        {
+            lce_rng_t rng;
+            lce_rng_seed(&rng, 5 + q);
+            for (a = 0; a < fem.nnodes; a++) if (!lce_fem_node_fixed(&fem, a))
+                for (c = 0; c < 3; c++) { ra[3 * a + c] = lce_rng_uniform(&rng) - 0.5; rb[3 * a + c] = lce_rng_uniform(&rng) - 0.5; }
+        }
+        lce__fst_fourier_apply(&st, &fem, ra, za);
+        lce__fst_fourier_apply(&st, &fem, rb, zb);
+        /* reference: F(p, q, k) = sum_ij r(i, j, k) e^{-i 2 pi (p i / nx + q j / ny)} */
+        for (k = 0; k < nz; k++) for (qq = 0; qq < ny; qq++) for (pp = 0; pp < nx; pp++) for (c = 0; c < 3; c++) {
+            double sr = 0, si = 0;
+            for (j = 0; j < ny; j++) for (i = 0; i < nx; i++) {
+                double th = -2 * LCE__PI * ((double)((pp * i) % nx) / nx + (double)((qq * j) % ny) / ny);
+                double v = ra[3 * (i + nx * (j + ny * k)) + c];
+                sr += v * cos(th); si += v * sin(th);
+            }
+            Fr[3 * (pp + nx * (qq + ny * k)) + c] = sr; Fi[3 * (pp + nx * (qq + ny * k)) + c] = si;
+        }
+        for (qq = 0; qq < ny; qq++) for (pp = 0; pp < nx; pp++) {
+            double *L = (double *)malloc((size_t)6 * nzf * 12 * sizeof(double)), x[6 * 64];
+            int f, ok = lce__fst_mode_factor(&st, &fem, pp, qq, L, nzf);
+            for (f = 0; f < nzf; f++) for (c = 0; c < 3; c++) {
+                long b = 3 * (pp + nx * (qq + ny * (f + 1))) + c;
+                x[6 * f + c] = Fr[b]; x[6 * f + 3 + c] = Fi[b];
+            }
+            if (ok && L[0] > 0) lce__fst_mode_solve(L, x, nzf);
+            for (k = 0; k < nz; k++) for (c = 0; c < 3; c++) {
+                long b = 3 * (pp + nx * (qq + ny * k)) + c;
+                int free_ = k >= 1 && k <= nzf;
+                Fr[b] = free_ ? x[6 * (k - 1) + c] : 0; Fi[b] = free_ ? x[6 * (k - 1) + 3 + c] : 0;
+            }
+            free(L);
+        }
+        for (k = 0; k < nz; k++) for (j = 0; j < ny; j++) for (i = 0; i < nx; i++) for (c = 0; c < 3; c++) {
+            double sr = 0;
+            long b = 3 * (i + nx * (j + ny * k)) + c;
+            for (qq = 0; qq < ny; qq++) for (pp = 0; pp < nx; pp++) {
+                double th = 2 * LCE__PI * ((double)((pp * i) % nx) / nx + (double)((qq * j) % ny) / ny);
+                long e = 3 * (pp + nx * (qq + ny * k)) + c;
+                sr += Fr[e] * cos(th) - Fi[e] * sin(th);
+            }
+            ref[b] = sr / (double)(nx * ny) * st.dinv[b];
+        }
+        for (a = 0; a < n3; a++) {
+            err = fmax(err, fabs(za[a] - ref[a])); mag = fmax(mag, fabs(ref[a]));
+            ab += ra[a] * zb[a]; ba += rb[a] * za[a]; nrm += ra[a] * za[a];
+        }
+        CHECK_MSG(mag > 0 && err <= 1e-12 * mag, "case %d (%ldx%ldx%ld%s): P^-1 r off the direct reference by %g of %g", q, nx, ny, nz,
+                  fem.clamp_top ? ", clamped top" : "", err, mag);
+        CHECK_MSG(fabs(ab - ba) <= 1e-12 * fabs(nrm) && nrm > 0, "case %d: <a, P^-1 b> %.15g, <b, P^-1 a> %.15g, <a, P^-1 a> %g", q, ab, ba, nrm);
+        free(ra); free(rb); free(za); free(zb); free(ref); free(Fr); free(Fi);
+        lce_fem_static_free(&st);
+        lce_fem_free(&fem);
+    }
+}
+
 /* energy decreases monotonically (energy mode: every accepted step passes Armijo or the slack
    1e-11 |E| of the approximate Wolfe test) and matches damped dynamics' equilibrium */
 static void test_energy_decrease(void)
@@ -366,6 +449,7 @@ static void test_etol(void)
 int main(void)
 {
     test_fft();
+    test_fourier_apply();
     test_quadratic();
     test_energy_decrease();
     test_patch();
