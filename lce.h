@@ -7237,6 +7237,11 @@ static void lce__fst_precond(const lce_fem_t *fem, const lce_material_t *m, int 
    Cholesky (real embedding, bandwidth 11). Cost of one application: two 2D DFTs of 3 nz fields,
    O(nx ny (nx + ny) nz), plus O(nx ny nz) band solves. The relaxed laws (R1, R2, USER) use the NH
    tangent with the same mu and bulk (their own tangent at F = I is soft). */
+/* The FFTs run on LCE__FST_V lines at once ("batched"): element t of line v is x[t V + v], and
+   every butterfly loops over v innermost, so the compiler vectorises across lines (the lines of a
+   2D transform are independent). Each line gets exactly the operations of a one-line transform. */
+#define LCE__FST_V 4
+
 static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L, int nzf);
 static double *lce__fst_blue_make(long n);
 static long lce__fst_maxprime(long n);
@@ -7256,7 +7261,9 @@ static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, const lce_fem_t *
 #ifdef _OPENMP
         st->nthr = omp_get_max_threads();
 #endif
-        st->linesz = 7 * mx + 128 + 2 * Mb + 12 * (long)fem->nz;
+        /* per thread: 4 batches of V lines (gathered input, transform), FFT work max(2 V r, 2 V M),
+           a mode's band right-hand side */
+        st->linesz = 4 * LCE__FST_V * mx + 2 * LCE__FST_V * (Mb > mx ? Mb : mx) + 128 + 12 * (long)fem->nz;
         st->line = (double *)LCE_MALLOC((size_t)st->linesz * st->nthr * sizeof(double));
         st->hre = (double *)LCE_MALLOC(2 * st->n3 * sizeof(double));
         st->him = (double *)LCE_MALLOC(2 * st->n3 * sizeof(double));
@@ -7439,68 +7446,89 @@ static void lce__fst_mode_solve(const double *L, double *x, int nzf)
 
 /* mixed-radix FFT (Cooley-Tukey, decimation in time, the smallest prime factor first; a prime
    radix r costs r per point per level), length n of a transform of length N = n s with the roots
-   tw of N: y[k] = sum_t x[t xs] W^(s t k), W = exp(sign 2 pi i / N). y contiguous. */
+   tw of N: y[k] = sum_t x[t xs] W^(s t k), W = exp(sign 2 pi i / N), for V lines (x[(t xs) V + v],
+   y[k V + v] contiguous). tmp: 2 V r doubles (r the largest prime factor). */
 static void lce__fst_fftrec(long n, long s, const double *xr, const double *xi, long xs, double *yr, double *yi,
                             const double *tw, long N, int sign, double *tmp)
 {
+    enum { V = LCE__FST_V };
     long r = 2, mm, j, k, q;
-    if (n == 1) { yr[0] = xr[0]; yi[0] = xi[0]; return; }
+    int v;
+    if (n == 1) { for (v = 0; v < V; v++) { yr[v] = xr[v]; yi[v] = xi[v]; } return; }
     if (n == 2) {
-        double ar = xr[0], ai = xi[0], br = xr[xs], bi = xi[xs];
-        yr[0] = ar + br; yi[0] = ai + bi; yr[1] = ar - br; yi[1] = ai - bi;
+        const double *br = xr + xs * V, *bi = xi + xs * V;
+        for (v = 0; v < V; v++) {
+            double ar = xr[v], ai = xi[v];
+            yr[v] = ar + br[v]; yi[v] = ai + bi[v]; yr[V + v] = ar - br[v]; yi[V + v] = ai - bi[v];
+        }
         return;
     }
     while (r * r <= n && n % r) r++;
     if (n % r) {
         /* prime length: direct DFT from the strided input */
         for (k = 0; k < n; k++) {
-            double sr = 0, si = 0;
+            double sr[V], si[V];
             long e = 0, step = (s * k) % N;
+            for (v = 0; v < V; v++) sr[v] = si[v] = 0;
             for (j = 0; j < n; j++) {
-                double c = tw[2 * e], sn = sign * tw[2 * e + 1], ar = xr[j * xs], ai = xi[j * xs];
-                sr += ar * c - ai * sn; si += ar * sn + ai * c;
+                double c = tw[2 * e], sn = sign * tw[2 * e + 1];
+                const double *ar = xr + j * xs * V, *ai = xi + j * xs * V;
+                for (v = 0; v < V; v++) { sr[v] += ar[v] * c - ai[v] * sn; si[v] += ar[v] * sn + ai[v] * c; }
                 e += step; if (e >= N) e -= N;
             }
-            yr[k] = sr; yi[k] = si;
+            for (v = 0; v < V; v++) { yr[k * V + v] = sr[v]; yi[k * V + v] = si[v]; }
         }
         return;
     }
     mm = n / r;
-    for (j = 0; j < r; j++) lce__fst_fftrec(mm, s * r, xr + j * xs, xi + j * xs, xs * r, yr + j * mm, yi + j * mm, tw, N, sign, tmp);
+    for (j = 0; j < r; j++)
+        lce__fst_fftrec(mm, s * r, xr + j * xs * V, xi + j * xs * V, xs * r, yr + j * mm * V, yi + j * mm * V, tw, N, sign, tmp);
     for (k = 0; k < mm; k++) {
-        for (j = 0; j < r; j++) { tmp[2 * j] = yr[j * mm + k]; tmp[2 * j + 1] = yi[j * mm + k]; }
+        double *tr = tmp, *ti = tmp + r * V;
+        for (j = 0; j < r; j++) for (v = 0; v < V; v++) { tr[j * V + v] = yr[(j * mm + k) * V + v]; ti[j * V + v] = yi[(j * mm + k) * V + v]; }
         for (q = 0; q < r; q++) {
-            double sr = 0, si = 0;
-            long kk = k + q * mm;
-            long e = 0, step = (s * kk) % N;
+            double sr[V], si[V];
+            long kk = k + q * mm, e = 0, step = (s * kk) % N;
+            for (v = 0; v < V; v++) sr[v] = si[v] = 0;
             for (j = 0; j < r; j++) {
                 double c = tw[2 * e], sn = sign * tw[2 * e + 1];
-                sr += tmp[2 * j] * c - tmp[2 * j + 1] * sn;
-                si += tmp[2 * j] * sn + tmp[2 * j + 1] * c;
+                for (v = 0; v < V; v++) {
+                    sr[v] += tr[j * V + v] * c - ti[j * V + v] * sn;
+                    si[v] += tr[j * V + v] * sn + ti[j * V + v] * c;
+                }
                 e += step; if (e >= N) e -= N;
             }
-            yr[kk] = sr; yi[kk] = si;
+            for (v = 0; v < V; v++) { yr[kk * V + v] = sr[v]; yi[kk * V + v] = si[v]; }
         }
     }
 }
 
-/* in-place iterative radix-2 FFT of length M = 2^k (roots tw of M), sign as lce__fst_fftrec */
+/* in-place iterative radix-2 FFT of length M = 2^k (roots tw of M) of V lines, sign as
+   lce__fst_fftrec */
 static void lce__fst_fft2(double *re, double *im, long M, const double *tw, int sign)
 {
+    enum { V = LCE__FST_V };
     long i, j, len, bit;
+    int v;
     for (i = 1, j = 0; i < M; i++) {
         for (bit = M >> 1; j & bit; bit >>= 1) j ^= bit;
         j ^= bit;
-        if (i < j) { double t = re[i]; re[i] = re[j]; re[j] = t; t = im[i]; im[i] = im[j]; im[j] = t; }
+        if (i < j)
+            for (v = 0; v < V; v++) {
+                double t = re[i * V + v]; re[i * V + v] = re[j * V + v]; re[j * V + v] = t;
+                t = im[i * V + v]; im[i * V + v] = im[j * V + v]; im[j * V + v] = t;
+            }
     }
     for (len = 2; len <= M; len <<= 1) {
         long half = len >> 1, step = M / len;
         for (i = 0; i < M; i += len)
             for (j = 0; j < half; j++) {
                 double wr = tw[2 * j * step], wi = sign * tw[2 * j * step + 1];
-                double *ar = re + i + j, *ai = im + i + j, *br = ar + half, *bi = ai + half;
-                double vr = *br * wr - *bi * wi, vi = *br * wi + *bi * wr;
-                *br = *ar - vr; *bi = *ai - vi; *ar += vr; *ai += vi;
+                double *ar = re + (i + j) * V, *ai = im + (i + j) * V, *br = ar + half * V, *bi = ai + half * V;
+                for (v = 0; v < V; v++) {
+                    double vr = br[v] * wr - bi[v] * wi, vi = br[v] * wi + bi[v] * wr;
+                    br[v] = ar[v] - vr; bi[v] = ai[v] - vi; ar[v] += vr; ai[v] += vi;
+                }
             }
     }
 }
@@ -7508,68 +7536,85 @@ static void lce__fst_fft2(double *re, double *im, long M, const double *tw, int 
 /* Bluestein's chirp-z: a length-n DFT as a cyclic convolution of length M = 2^k >= 2n - 1, for
    lengths with a large prime factor (the direct DFT costs n per point). Table layout (doubles):
    [0] n, [1] M, c (2n: e^{-i pi j^2 / n}), roots of M (2M), FFT of the chirp filter for sign -1
-   and +1 (2M each), work (8M + 8). */
+   and +1 (2M each). */
 static double *lce__fst_blue_make(long n)
 {
+    enum { V = LCE__FST_V };
     long M = 1, j;
     double *T, *c, *tw, *B0, *w;
     int sg;
     while (M < 2 * n - 1) M *= 2;
-    T = (double *)LCE_MALLOC((size_t)(2 + 2 * n + 6 * M + 8 * M + 8) * sizeof(double));
-    if (!T) return NULL;
+    T = (double *)LCE_MALLOC((size_t)(2 + 2 * n + 6 * M) * sizeof(double));
+    w = (double *)LCE_MALLOC((size_t)2 * V * M * sizeof(double));
+    if (!T || !w) { LCE_FREE(T); LCE_FREE(w); return NULL; }
     T[0] = (double)n; T[1] = (double)M;
-    c = T + 2; tw = c + 2 * n; B0 = tw + 2 * M; w = B0 + 4 * M;
+    c = T + 2; tw = c + 2 * n; B0 = tw + 2 * M;
     for (j = 0; j < n; j++) {
         double th = LCE__PI * (double)((j * j) % (2 * n)) / (double)n;
         c[2 * j] = cos(th); c[2 * j + 1] = -sin(th);
     }
     for (j = 0; j < M; j++) { double th = 2 * LCE__PI * (double)j / (double)M; tw[2 * j] = cos(th); tw[2 * j + 1] = sin(th); }
     for (sg = 0; sg < 2; sg++) {
-        /* b_m = e^{-sigma i pi m^2 / n} = c_m (sigma = +1) or conj(c_m) (sigma = -1), m in (-n, n) */
-        double *br = w, *bi = w + M, *Bh = B0 + 2 * M * sg;
+        /* b_m = e^{-sigma i pi m^2 / n} = c_m (sigma = +1) or conj(c_m) (sigma = -1), m in (-n, n);
+           transformed in line 0 of a batch */
+        double *br = w, *bi = w + V * M, *Bh = B0 + 2 * M * sg;
         double sgn = sg ? 1.0 : -1.0;
-        for (j = 0; j < M; j++) br[j] = bi[j] = 0;
+        for (j = 0; j < V * M; j++) br[j] = bi[j] = 0;
         for (j = 0; j < n; j++) {
             double re = c[2 * j], im = sgn > 0 ? c[2 * j + 1] : -c[2 * j + 1];
-            br[j] = re; bi[j] = im;
-            if (j) { br[M - j] = re; bi[M - j] = im; }
+            br[j * V] = re; bi[j * V] = im;
+            if (j) { br[(M - j) * V] = re; bi[(M - j) * V] = im; }
         }
-        lce__fst_fftrec(M, 1, br, bi, 1, w + 2 * M, w + 3 * M, tw, M, -1, w + 4 * M);
-        for (j = 0; j < M; j++) { Bh[2 * j] = w[2 * M + j]; Bh[2 * j + 1] = w[3 * M + j]; }
+        lce__fst_fft2(br, bi, M, tw, -1);
+        for (j = 0; j < M; j++) { Bh[2 * j] = br[j * V]; Bh[2 * j + 1] = bi[j * V]; }
     }
+    LCE_FREE(w);
     return T;
 }
 
-/* y = DFT of x (length n, stride xs), sign as lce__fst_fftrec; w: 2 M doubles of work */
-static void lce__fst_blue(const double *T, const double *xr, const double *xi, long xs, double *yr, double *yi,
-                          int sign, double *w)
+/* y = DFT of V lines x (length n, element t of line v at x[t V + v]), sign as lce__fst_fftrec;
+   w: 2 V M doubles of work */
+static void lce__fst_blue(const double *T, const double *xr, const double *xi, double *yr, double *yi, int sign, double *w)
 {
+    enum { V = LCE__FST_V };
     long n = (long)T[0], M = (long)T[1], j;
     const double *c = T + 2, *tw = c + 2 * n, *Bh = tw + 2 * M + (sign > 0 ? 2 * M : 0);
-    double *ar = w, *ai = w + M;
+    double *ar = w, *ai = w + V * M, sc = 1.0 / (double)M;
+    int v;
     for (j = 0; j < n; j++) {
         /* a_j = x_j c_j^sigma, c^- = c, c^+ = conj(c) */
-        double cr = c[2 * j], ci = sign > 0 ? -c[2 * j + 1] : c[2 * j + 1], xr_ = xr[j * xs], xi_ = xi[j * xs];
-        ar[j] = xr_ * cr - xi_ * ci; ai[j] = xr_ * ci + xi_ * cr;
+        double cr = c[2 * j], ci = sign > 0 ? -c[2 * j + 1] : c[2 * j + 1];
+        for (v = 0; v < V; v++) {
+            double xr_ = xr[j * V + v], xi_ = xi[j * V + v];
+            ar[j * V + v] = xr_ * cr - xi_ * ci; ai[j * V + v] = xr_ * ci + xi_ * cr;
+        }
     }
-    for (j = n; j < M; j++) ar[j] = ai[j] = 0;
+    for (j = n * V; j < M * V; j++) ar[j] = ai[j] = 0;
     lce__fst_fft2(ar, ai, M, tw, -1);
     for (j = 0; j < M; j++) {
-        double pr = ar[j] * Bh[2 * j] - ai[j] * Bh[2 * j + 1], pi_ = ar[j] * Bh[2 * j + 1] + ai[j] * Bh[2 * j];
-        ar[j] = pr; ai[j] = pi_;
+        double br = Bh[2 * j], bi = Bh[2 * j + 1];
+        for (v = 0; v < V; v++) {
+            double pr = ar[j * V + v] * br - ai[j * V + v] * bi, pi_ = ar[j * V + v] * bi + ai[j * V + v] * br;
+            ar[j * V + v] = pr; ai[j * V + v] = pi_;
+        }
     }
     lce__fst_fft2(ar, ai, M, tw, 1);
     for (j = 0; j < n; j++) {
-        double cr = c[2 * j], ci = sign > 0 ? -c[2 * j + 1] : c[2 * j + 1], vr = ar[j] / (double)M, vi = ai[j] / (double)M;
-        yr[j] = vr * cr - vi * ci; yi[j] = vr * ci + vi * cr;
+        double cr = c[2 * j], ci = sign > 0 ? -c[2 * j + 1] : c[2 * j + 1];
+        for (v = 0; v < V; v++) {
+            double vr = ar[j * V + v] * sc, vi = ai[j * V + v] * sc;
+            yr[j * V + v] = vr * cr - vi * ci; yi[j * V + v] = vr * ci + vi * cr;
+        }
     }
 }
 
-static void lce__fst_fft(const double *blue, long n, const double *xr, const double *xi, long xs, double *yr, double *yi,
+/* DFT of V contiguous lines (x[t V + v], y likewise), by Bluestein (blue != NULL) or mixed radix
+   (tw: the n roots); tmp: max(2 V r, 2 V M) doubles */
+static void lce__fst_fft(const double *blue, long n, const double *xr, const double *xi, double *yr, double *yi,
                          const double *tw, int sign, double *tmp)
 {
-    if (blue) lce__fst_blue(blue, xr, xi, xs, yr, yi, sign, tmp);
-    else lce__fst_fftrec(n, 1, xr, xi, xs, yr, yi, tw, n, sign, tmp);
+    if (blue) lce__fst_blue(blue, xr, xi, yr, yi, sign, tmp);
+    else lce__fst_fftrec(n, 1, xr, xi, 1, yr, yi, tw, n, sign, tmp);
 }
 
 /* largest prime factor of n */
@@ -7590,12 +7635,15 @@ static long lce__fst_maxprime(long n)
    Hermitian, X(-p, -q) = conj X(p, q): only the half p = 0 .. nx/2 is transformed along y and solved,
    and the real lines along x go through the complex FFT in pairs (one as the real, one as the
    imaginary part, separated by that symmetry; inversely, two Hermitian lines give two real ones):
-   half the FFT work and half the band solves of a full complex transform. The lines of each pass
-   and the modes are independent: with OpenMP they are shared among threads, each computed the
-   same way whatever the thread count (bitwise the same result). */
+   half the FFT work and half the band solves of a full complex transform. Lines are gathered V at
+   a time into contiguous batches (lce__fst_fft). The batches of each pass and the modes are
+   independent: with OpenMP they are shared among threads, each computed the same way whatever the
+   thread count (bitwise the same result). */
 static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *rin, double *z)
 {
-    long nx = fem->nx, ny = fem->ny, nz = fem->nz, mx = nx > ny ? nx : ny, hx = nx / 2, nl = nz * ny * 3, L;
+    enum { V = LCE__FST_V };
+    long nx = fem->nx, ny = fem->ny, nz = fem->nz, mx = nx > ny ? nx : ny, hx = nx / 2;
+    long nl = nz * ny * 3, nlx = (nl + 2 * V - 1) / (2 * V), ly = nz * (hx + 1) * 3, nly = (ly + V - 1) / V, B;
     double *Xr = st->hre, *Xi = st->him, *Yr = st->hre + st->n3, *Yi = st->him + st->n3;
     double inv = 1.0 / (double)(nx * ny);
     int nzf = (int)(nz - 1 - fem->clamp_top), nthr = st->nthr, par = fem->ntets >= 20000 && st->factors;
@@ -7604,42 +7652,60 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
 #pragma omp parallel num_threads(nthr) if (par)
 #endif
     {
-        double *buf, *lr, *li, *ar, *ai, *tmp, *x;
-        long i, j, k, pp, q, c, f, t;
+        double *buf, *gr, *gi, *lr, *li, *tmp, *x;
+        long i, j, pp, q, c, f, t, b0[V], b1[V], by[V];
+        int v;
 #ifdef _OPENMP
         int tid = omp_get_thread_num();
 #else
         int tid = 0;
 #endif
-        /* tmp: FFT work; ar, ai: a line's input */
+        /* gr, gi: a batch's input; lr, li: its transform; tmp: FFT work; x: a mode's band rhs */
         buf = st->line + (size_t)st->linesz * tid;
-        lr = buf; li = buf + mx; ar = buf + 2 * mx; ai = buf + 3 * mx; tmp = buf + 5 * mx; x = buf + st->linesz - 12 * nz;
-        /* forward along x, lines L0 = 2 m and L1 = 2 m + 1 (L = c + 3 (j + ny k)) as one complex
+        gr = buf; gi = gr + V * mx; lr = gi + V * mx; li = lr + V * mx; tmp = li + V * mx;
+        x = buf + st->linesz - 12 * nz;
+        /* forward along x: real lines L0 = 2 m and L1 = 2 m + 1 (L = c + 3 (j + ny k)) as one complex
            line a = r0 + i r1: R0(p) = (A(p) + conj A(-p)) / 2, R1(p) = (A(p) - conj A(-p)) / 2i */
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (L = 0; L < nl; L += 2) {
-            long b0 = 3 * nx * ((L / 3) % ny + ny * (L / (3 * ny))) + L % 3, L1 = L + 1, b1 = -1;
-            if (L1 < nl) b1 = 3 * nx * ((L1 / 3) % ny + ny * (L1 / (3 * ny))) + L1 % 3;
-            for (i = 0; i < nx; i++) { ar[i] = rin[b0 + 3 * i]; ai[i] = b1 >= 0 ? rin[b1 + 3 * i] : 0.0; }
-            lce__fst_fft(st->blue[0], nx, ar, ai, 1, lr, li, st->twx, -1, tmp);
-            for (pp = 0; pp <= hx; pp++) {
-                long np = (nx - pp) % nx;
-                Xr[b0 + 3 * pp] = 0.5 * (lr[pp] + lr[np]); Xi[b0 + 3 * pp] = 0.5 * (li[pp] - li[np]);
-                if (b1 >= 0) { Xr[b1 + 3 * pp] = 0.5 * (li[pp] + li[np]); Xi[b1 + 3 * pp] = -0.5 * (lr[pp] - lr[np]); }
+        for (B = 0; B < nlx; B++) {
+            for (v = 0; v < V; v++) {
+                long L0 = 2 * (B * V + v), L1 = L0 + 1;
+                b0[v] = L0 < nl ? 3 * nx * ((L0 / 3) % ny + ny * (L0 / (3 * ny))) + L0 % 3 : -1;
+                b1[v] = L1 < nl ? 3 * nx * ((L1 / 3) % ny + ny * (L1 / (3 * ny))) + L1 % 3 : -1;
+                for (i = 0; i < nx; i++) {
+                    gr[i * V + v] = b0[v] >= 0 ? rin[b0[v] + 3 * i] : 0.0;
+                    gi[i * V + v] = b1[v] >= 0 ? rin[b1[v] + 3 * i] : 0.0;
+                }
+            }
+            lce__fst_fft(st->blue[0], nx, gr, gi, lr, li, st->twx, -1, tmp);
+            for (v = 0; v < V; v++) {
+                if (b0[v] < 0) continue;
+                for (pp = 0; pp <= hx; pp++) {
+                    long np = (nx - pp) % nx;
+                    double ar = lr[pp * V + v], ai = li[pp * V + v], cr = lr[np * V + v], ci = li[np * V + v];
+                    Xr[b0[v] + 3 * pp] = 0.5 * (ar + cr); Xi[b0[v] + 3 * pp] = 0.5 * (ai - ci);
+                    if (b1[v] >= 0) { Xr[b1[v] + 3 * pp] = 0.5 * (ai + ci); Xi[b1[v] + 3 * pp] = -0.5 * (ar - cr); }
+                }
             }
         }
-        /* along y, the half p = 0 .. nx/2 */
+        /* along y, the half p = 0 .. nx/2: lines L = c + 3 (p + (nx/2 + 1) k) */
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (L = 0; L < nz * (hx + 1) * 3; L++) {
-            long b;
-            c = L % 3; pp = (L / 3) % (hx + 1); k = L / (3 * (hx + 1));
-            b = 3 * (pp + nx * ny * k) + c;
-            lce__fst_fft(st->blue[1], ny, Xr + b, Xi + b, 3 * nx, lr, li, st->twy, -1, tmp);
-            for (q = 0; q < ny; q++) { Yr[b + 3 * nx * q] = lr[q]; Yi[b + 3 * nx * q] = li[q]; }
+        for (B = 0; B < nly; B++) {
+            for (v = 0; v < V; v++) {
+                long L = B * V + v;
+                by[v] = L < ly ? 3 * ((L / 3) % (hx + 1) + nx * ny * (L / (3 * (hx + 1)))) + L % 3 : -1;
+                for (q = 0; q < ny; q++) {
+                    gr[q * V + v] = by[v] >= 0 ? Xr[by[v] + 3 * nx * q] : 0.0;
+                    gi[q * V + v] = by[v] >= 0 ? Xi[by[v] + 3 * nx * q] : 0.0;
+                }
+            }
+            lce__fst_fft(st->blue[1], ny, gr, gi, lr, li, st->twy, -1, tmp);
+            for (v = 0; v < V; v++) if (by[v] >= 0)
+                for (q = 0; q < ny; q++) { Yr[by[v] + 3 * nx * q] = lr[q * V + v]; Yi[by[v] + 3 * nx * q] = li[q * V + v]; }
         }
         /* band solve per mode (p <= nx/2, all q) over the free layers k = 1 .. nzf; the clamped
            layers (k = 0, and nz - 1 when the top is clamped) are zero */
@@ -7673,33 +7739,44 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (L = 0; L < nz * (hx + 1) * 3; L++) {
-            long b;
-            c = L % 3; pp = (L / 3) % (hx + 1); k = L / (3 * (hx + 1));
-            b = 3 * (pp + nx * ny * k) + c;
-            lce__fst_fft(st->blue[1], ny, Yr + b, Yi + b, 3 * nx, lr, li, st->twy, 1, tmp);
-            for (j = 0; j < ny; j++) { Xr[b + 3 * nx * j] = lr[j]; Xi[b + 3 * nx * j] = li[j]; }
+        for (B = 0; B < nly; B++) {
+            for (v = 0; v < V; v++) {
+                long L = B * V + v;
+                by[v] = L < ly ? 3 * ((L / 3) % (hx + 1) + nx * ny * (L / (3 * (hx + 1)))) + L % 3 : -1;
+                for (q = 0; q < ny; q++) {
+                    gr[q * V + v] = by[v] >= 0 ? Yr[by[v] + 3 * nx * q] : 0.0;
+                    gi[q * V + v] = by[v] >= 0 ? Yi[by[v] + 3 * nx * q] : 0.0;
+                }
+            }
+            lce__fst_fft(st->blue[1], ny, gr, gi, lr, li, st->twy, 1, tmp);
+            for (v = 0; v < V; v++) if (by[v] >= 0)
+                for (j = 0; j < ny; j++) { Xr[by[v] + 3 * nx * j] = lr[j * V + v]; Xi[by[v] + 3 * nx * j] = li[j * V + v]; }
         }
         /* inverse along x of two Hermitian lines X0, X1 at once: a = X0 + i X1 (the half p > nx/2
            from X(p) = conj X(nx - p)), inverse FFT, x0 = Re, x1 = Im; then / (nx ny) */
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (L = 0; L < nl; L += 2) {
-            long b0 = 3 * nx * ((L / 3) % ny + ny * (L / (3 * ny))) + L % 3, L1 = L + 1, b1 = -1;
-            if (L1 < nl) b1 = 3 * nx * ((L1 / 3) % ny + ny * (L1 / (3 * ny))) + L1 % 3;
-            for (pp = 0; pp < nx; pp++) {
-                long sp = pp <= hx ? pp : nx - pp;
-                double s = pp <= hx ? 1.0 : -1.0;  /* conjugate for the upper half */
-                double r0 = Xr[b0 + 3 * sp], i0 = s * Xi[b0 + 3 * sp], r1 = 0, i1 = 0;
-                if (b1 >= 0) { r1 = Xr[b1 + 3 * sp]; i1 = s * Xi[b1 + 3 * sp]; }
-                ar[pp] = r0 - i1; ai[pp] = i0 + r1;
+        for (B = 0; B < nlx; B++) {
+            for (v = 0; v < V; v++) {
+                long L0 = 2 * (B * V + v), L1 = L0 + 1;
+                b0[v] = L0 < nl ? 3 * nx * ((L0 / 3) % ny + ny * (L0 / (3 * ny))) + L0 % 3 : -1;
+                b1[v] = L1 < nl ? 3 * nx * ((L1 / 3) % ny + ny * (L1 / (3 * ny))) + L1 % 3 : -1;
+                for (pp = 0; pp < nx; pp++) {
+                    long sp = pp <= hx ? pp : nx - pp;
+                    double sg = pp <= hx ? 1.0 : -1.0;  /* conjugate for the upper half */
+                    double r0 = 0, i0 = 0, r1 = 0, i1 = 0;
+                    if (b0[v] >= 0) { r0 = Xr[b0[v] + 3 * sp]; i0 = sg * Xi[b0[v] + 3 * sp]; }
+                    if (b1[v] >= 0) { r1 = Xr[b1[v] + 3 * sp]; i1 = sg * Xi[b1[v] + 3 * sp]; }
+                    gr[pp * V + v] = r0 - i1; gi[pp * V + v] = i0 + r1;
+                }
             }
-            lce__fst_fft(st->blue[0], nx, ar, ai, 1, lr, li, st->twx, 1, tmp);
-            for (i = 0; i < nx; i++) {
-                z[b0 + 3 * i] = lr[i] * inv * st->dinv[b0 + 3 * i];
-                if (b1 >= 0) z[b1 + 3 * i] = li[i] * inv * st->dinv[b1 + 3 * i];
-            }
+            lce__fst_fft(st->blue[0], nx, gr, gi, lr, li, st->twx, 1, tmp);
+            for (v = 0; v < V; v++)
+                for (i = 0; i < nx; i++) {
+                    if (b0[v] >= 0) z[b0[v] + 3 * i] = lr[i * V + v] * inv * st->dinv[b0[v] + 3 * i];
+                    if (b1[v] >= 0) z[b1[v] + 3 * i] = li[i * V + v] * inv * st->dinv[b1[v] + 3 * i];
+                }
         }
     }
 }

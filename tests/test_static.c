@@ -83,40 +83,43 @@ static void test_quadratic(void)
     }
 }
 
-/* the FFTs of the Fourier preconditioner: mixed radix (n = 30, 36) and Bluestein (n = 67, 151:
-   prime > 64) against the direct DFT, 1e-12 relative (round-off of O(log n) passes of O(n) sums) */
+/* the batched FFTs of the Fourier preconditioner: mixed radix (n = 1, 30, 36) and Bluestein (n = 67,
+   151: prime > 64), every line of a batch against its direct DFT, 1e-12 relative (round-off of
+   O(log n) passes of O(n) sums) */
 static void test_fft(void)
 {
-    static const long ns[4] = {30, 36, 67, 151};
+    enum { V = LCE__FST_V };
+    static const long ns[5] = {1, 30, 36, 67, 151};
     int q;
-    for (q = 0; q < 4; q++) {
-        long n = ns[q], j, k;
-        double *tw = (double *)malloc(2 * n * sizeof(double)), *xr = (double *)malloc(n * sizeof(double));
-        double *xi = (double *)malloc(n * sizeof(double)), *yr = (double *)malloc(n * sizeof(double));
-        double *yi = (double *)malloc(n * sizeof(double)), tmp[2048], err = 0, mag = 0;  /* 2 M (Bluestein) */
+    for (q = 0; q < 5; q++) {
+        long n = ns[q], j, k, M = 1;
+        double *tw = (double *)malloc(2 * n * sizeof(double)), *xr = (double *)malloc(V * n * sizeof(double));
+        double *xi = (double *)malloc(V * n * sizeof(double)), *yr = (double *)malloc(V * n * sizeof(double));
+        double *yi = (double *)malloc(V * n * sizeof(double)), *tmp, err = 0, mag = 0;
         double *blue = lce__fst_maxprime(n) > 64 ? lce__fst_blue_make(n) : NULL;
-        int sign;
+        int sign, v;
         lce_rng_t rng;
+        while (M < 2 * n - 1) M *= 2;
+        tmp = (double *)malloc(2 * V * (M > n ? M : n) * sizeof(double));
         lce_rng_seed(&rng, 21);
-        for (j = 0; j < n; j++) {
-            tw[2 * j] = cos(2 * LCE__PI * j / n); tw[2 * j + 1] = sin(2 * LCE__PI * j / n);
-            xr[j] = lce_rng_uniform(&rng) - 0.5; xi[j] = lce_rng_uniform(&rng) - 0.5;
-        }
+        for (j = 0; j < n; j++) { tw[2 * j] = cos(2 * LCE__PI * j / n); tw[2 * j + 1] = sin(2 * LCE__PI * j / n); }
+        for (j = 0; j < V * n; j++) { xr[j] = lce_rng_uniform(&rng) - 0.5; xi[j] = lce_rng_uniform(&rng) - 0.5; }
         CHECK((blue != NULL) == (n == 67 || n == 151));
         for (sign = -1; sign <= 1; sign += 2) {
-            lce__fst_fft(blue, n, xr, xi, 1, yr, yi, tw, sign, tmp);
-            for (k = 0; k < n; k++) {
-                double sr = 0, si = 0;
-                for (j = 0; j < n; j++) {
-                    double th = sign * 2 * LCE__PI * (double)((j * k) % n) / n;
-                    sr += xr[j] * cos(th) - xi[j] * sin(th); si += xr[j] * sin(th) + xi[j] * cos(th);
+            lce__fst_fft(blue, n, xr, xi, yr, yi, tw, sign, tmp);
+            for (v = 0; v < V; v++)   /* each line of the batch against its own direct DFT */
+                for (k = 0; k < n; k++) {
+                    double sr = 0, si = 0;
+                    for (j = 0; j < n; j++) {
+                        double th = sign * 2 * LCE__PI * (double)((j * k) % n) / n, a = xr[j * V + v], b = xi[j * V + v];
+                        sr += a * cos(th) - b * sin(th); si += a * sin(th) + b * cos(th);
+                    }
+                    err = fmax(err, fmax(fabs(sr - yr[k * V + v]), fabs(si - yi[k * V + v])));
+                    mag = fmax(mag, fmax(fabs(sr), fabs(si)));
                 }
-                err = fmax(err, fmax(fabs(sr - yr[k]), fabs(si - yi[k])));
-                mag = fmax(mag, fmax(fabs(sr), fabs(si)));
-            }
         }
         CHECK_MSG(err <= 1e-12 * mag, "n = %ld: error %g of %g", n, err, mag);
-        free(tw); free(xr); free(xi); free(yr); free(yi); LCE_FREE(blue);
+        free(tw); free(xr); free(xi); free(yr); free(yi); free(tmp); LCE_FREE(blue);
     }
 }
 
