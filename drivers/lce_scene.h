@@ -239,7 +239,10 @@ static int key_parse(scene_t *s, const key_t *k, const char *v, char *err, size_
         return 0;
     }
     case T_STR: case T_TEXT:
-        if (strlen(v) >= PATH_MAX_SCENE - 64) { snprintf(err, en, "%s: path longer than %d characters", k->name, PATH_MAX_SCENE - 64); return -1; }
+        if (strlen(v) >= PATH_MAX_SCENE - 64) {
+            snprintf(err, en, "%s: %s longer than %d characters", k->name, k->type == T_STR ? "path" : "value", PATH_MAX_SCENE - 64);
+            return -1;
+        }
         strcpy(dst, v);
         return 0;
     case T_VEC3: {
