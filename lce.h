@@ -7236,8 +7236,9 @@ static void lce__fst_precond(const lce_fem_t *fem, const lce_material_t *m, int 
    C = dP/dF of the law at Fbar (central differences of lce_law_pk1, step 1e-6, projected on its
    positive part with a floor 1e-2 mu_eff: prestress makes the tangent indefinite in rotations).
    Each mode's 3 (nz-1) x 3 (nz-1) Hermitian block-tridiagonal matrix is factored by a band
-   Cholesky (real embedding, bandwidth 11). Cost of one application: two 2D DFTs of 3 nz fields,
-   O(nx ny (nx + ny) nz), plus O(nx ny nz) band solves. The relaxed laws (R1, R2, USER) use the NH
+   Cholesky (real embedding, bandwidth 11). Cost of one application: two 2D DFTs of 3 nz real fields
+   (half spectrum, batched lines: lce__fst_fourier_apply), O(nx ny (nx + ny) nz), plus nx ny nz / 2
+   band solves. The relaxed laws (R1, R2, USER) use the NH
    tangent with the same mu and bulk (their own tangent at F = I is soft). */
 /* The FFTs run on LCE__FST_V lines at once ("batched"): element t of line v is x[t V + v], and
    every butterfly loops over v innermost, so the compiler vectorises across lines (the lines of a
