@@ -7634,6 +7634,35 @@ static long lce__fst_maxprime(long n)
     return mx;
 }
 
+/* start of x-line L = c + 3 (j + ny k) of a 3-component nodal field (stride 3 along x); -1 for
+   L >= nl (a batch's padding) */
+static long lce__fst_xline(long L, long nl, long nx, long ny)
+{
+    return L < nl ? 3 * nx * ((L / 3) % ny + ny * (L / (3 * ny))) + L % 3 : -1;
+}
+
+/* one batch B of V y-lines of the half spectrum (L = c + 3 (p + (nx/2 + 1) k), stride 3 nx):
+   gather from (sr, si), DFT of the given sign, scatter to (dr, di) */
+static void lce__fst_ybatch(const lce_fem_static_t *st, const lce_fem_t *fem, long B, int sign, const double *sr,
+                            const double *si, double *dr, double *di, double *gr, double *gi, double *lr, double *li,
+                            double *tmp)
+{
+    enum { V = LCE__FST_V };
+    long nx = fem->nx, ny = fem->ny, hx = nx / 2, ly = fem->nz * (hx + 1) * 3, by[V], q;
+    int v;
+    for (v = 0; v < V; v++) {
+        long L = B * V + v;
+        by[v] = L < ly ? 3 * ((L / 3) % (hx + 1) + nx * ny * (L / (3 * (hx + 1)))) + L % 3 : -1;
+        for (q = 0; q < ny; q++) {
+            gr[q * V + v] = by[v] >= 0 ? sr[by[v] + 3 * nx * q] : 0.0;
+            gi[q * V + v] = by[v] >= 0 ? si[by[v] + 3 * nx * q] : 0.0;
+        }
+    }
+    lce__fst_fft(st->blue[1], ny, gr, gi, lr, li, st->twy, sign, tmp);
+    for (v = 0; v < V; v++) if (by[v] >= 0)
+        for (q = 0; q < ny; q++) { dr[by[v] + 3 * nx * q] = lr[q * V + v]; di[by[v] + 3 * nx * q] = li[q * V + v]; }
+}
+
 /* z = P^-1 r (z may not alias r); clamped nodes get 0. The input is real, so its spectrum is
    Hermitian, X(-p, -q) = conj X(p, q): only the half p = 0 .. nx/2 is transformed along y and solved,
    and the real lines along x go through the complex FFT in pairs (one as the real, one as the
@@ -7656,7 +7685,7 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
 #endif
     {
         double *buf, *gr, *gi, *lr, *li, *tmp, *x;
-        long i, j, pp, q, c, f, t, b0[V], b1[V], by[V];
+        long i, pp, q, c, f, t, b0[V], b1[V];
         int v;
 #ifdef _OPENMP
         int tid = omp_get_thread_num();
@@ -7674,9 +7703,8 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
 #endif
         for (B = 0; B < nlx; B++) {
             for (v = 0; v < V; v++) {
-                long L0 = 2 * (B * V + v), L1 = L0 + 1;
-                b0[v] = L0 < nl ? 3 * nx * ((L0 / 3) % ny + ny * (L0 / (3 * ny))) + L0 % 3 : -1;
-                b1[v] = L1 < nl ? 3 * nx * ((L1 / 3) % ny + ny * (L1 / (3 * ny))) + L1 % 3 : -1;
+                b0[v] = lce__fst_xline(2 * (B * V + v), nl, nx, ny);
+                b1[v] = lce__fst_xline(2 * (B * V + v) + 1, nl, nx, ny);
                 for (i = 0; i < nx; i++) {
                     gr[i * V + v] = b0[v] >= 0 ? rin[b0[v] + 3 * i] : 0.0;
                     gi[i * V + v] = b1[v] >= 0 ? rin[b1[v] + 3 * i] : 0.0;
@@ -7697,19 +7725,7 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (B = 0; B < nly; B++) {
-            for (v = 0; v < V; v++) {
-                long L = B * V + v;
-                by[v] = L < ly ? 3 * ((L / 3) % (hx + 1) + nx * ny * (L / (3 * (hx + 1)))) + L % 3 : -1;
-                for (q = 0; q < ny; q++) {
-                    gr[q * V + v] = by[v] >= 0 ? Xr[by[v] + 3 * nx * q] : 0.0;
-                    gi[q * V + v] = by[v] >= 0 ? Xi[by[v] + 3 * nx * q] : 0.0;
-                }
-            }
-            lce__fst_fft(st->blue[1], ny, gr, gi, lr, li, st->twy, -1, tmp);
-            for (v = 0; v < V; v++) if (by[v] >= 0)
-                for (q = 0; q < ny; q++) { Yr[by[v] + 3 * nx * q] = lr[q * V + v]; Yi[by[v] + 3 * nx * q] = li[q * V + v]; }
-        }
+        for (B = 0; B < nly; B++) lce__fst_ybatch(st, fem, B, -1, Xr, Xi, Yr, Yi, gr, gi, lr, li, tmp);
         /* band solve per mode (p <= nx/2, all q) over the free layers k = 1 .. nzf; the clamped
            layers (k = 0, and nz - 1 when the top is clamped) are zero */
 #ifdef _OPENMP
@@ -7742,19 +7758,7 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
 #ifdef _OPENMP
 #pragma omp for schedule(static)
 #endif
-        for (B = 0; B < nly; B++) {
-            for (v = 0; v < V; v++) {
-                long L = B * V + v;
-                by[v] = L < ly ? 3 * ((L / 3) % (hx + 1) + nx * ny * (L / (3 * (hx + 1)))) + L % 3 : -1;
-                for (q = 0; q < ny; q++) {
-                    gr[q * V + v] = by[v] >= 0 ? Yr[by[v] + 3 * nx * q] : 0.0;
-                    gi[q * V + v] = by[v] >= 0 ? Yi[by[v] + 3 * nx * q] : 0.0;
-                }
-            }
-            lce__fst_fft(st->blue[1], ny, gr, gi, lr, li, st->twy, 1, tmp);
-            for (v = 0; v < V; v++) if (by[v] >= 0)
-                for (j = 0; j < ny; j++) { Xr[by[v] + 3 * nx * j] = lr[j * V + v]; Xi[by[v] + 3 * nx * j] = li[j * V + v]; }
-        }
+        for (B = 0; B < nly; B++) lce__fst_ybatch(st, fem, B, 1, Yr, Yi, Xr, Xi, gr, gi, lr, li, tmp);
         /* inverse along x of two Hermitian lines X0, X1 at once: a = X0 + i X1 (the half p > nx/2
            from X(p) = conj X(nx - p)), inverse FFT, x0 = Re, x1 = Im; then / (nx ny) */
 #ifdef _OPENMP
@@ -7762,9 +7766,8 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
 #endif
         for (B = 0; B < nlx; B++) {
             for (v = 0; v < V; v++) {
-                long L0 = 2 * (B * V + v), L1 = L0 + 1;
-                b0[v] = L0 < nl ? 3 * nx * ((L0 / 3) % ny + ny * (L0 / (3 * ny))) + L0 % 3 : -1;
-                b1[v] = L1 < nl ? 3 * nx * ((L1 / 3) % ny + ny * (L1 / (3 * ny))) + L1 % 3 : -1;
+                b0[v] = lce__fst_xline(2 * (B * V + v), nl, nx, ny);
+                b1[v] = lce__fst_xline(2 * (B * V + v) + 1, nl, nx, ny);
                 for (pp = 0; pp < nx; pp++) {
                     long sp = pp <= hx ? pp : nx - pp;
                     double sg = pp <= hx ? 1.0 : -1.0;  /* conjugate for the upper half */

@@ -222,13 +222,15 @@ int main(void)
     expect(0, NULL, "echo 1 0 0 0 1 0 0 0 1 | $B/lce-eval --law ni --f 0.6");
     expect(0, NULL, "$B/lce-stab --law r2 --table tiny.lcet --f 0.95 --no-exact --theta-steps 3 -q");
 
-    /* ---- class: outputs: write failures are errors, non-directory prefixes refused ---- */
+    /* ---- class: a scene value of several words (wave: an amplitude, then integer pairs) ---- */
     scene(1, "the first number is the amplitude", "wave = 0.5 1 0\n");
     scene(1, "1 to 4 pairs", "wave = 0.1 1\n");
     scene(1, "1 to 4 pairs", "wave = 0.1 1 x\n");
     scene(1, "1 to 4 pairs", "wave = 0.1 1 0 1 0 1 0 1 0 1 0\n");
     scene(1, "plane strain has no y-variation", "wave = 0.1 1 1\n");
     scene(0, NULL, "wave = 0.05 1 0 2 0\n");
+
+    /* ---- class: outputs: write failures are errors, non-directory prefixes refused ---- */
     scene(1, "out = '/dev/null': names an existing file", "out = /dev/null\n");
     scene(1, "'/dev/null' is not a directory", "out = /dev/null/run\n");
     drv_run("mkdir -p d/run_summary.txt d/run_amplitude.svg");
