@@ -13,7 +13,11 @@
    the optimum (a1*, a2*) is the fitted minimum of the first window that contains it. The optimum
    cell is then written and run on a finer mesh (--fine), optionally a second one (--fine2) for the
    mesh-convergence tolerance. Every window lies on the grid of step d t through (a1, a2), so windows
-   share runs. The state is a pure function of the finished runs on disk: rerunning any mode resumes.
+   share runs. With --step-nodes N the step is N base spacings along each axis and (a1, a2) is
+   rounded to whole spacings: every cell then has the base's spacing exactly. Otherwise the node
+   counts are rounded and the spacing varies by up to half a spacing over the cell's length, and
+   so does the discretisation error of the energy, which can be as large as the differences the
+   fit resolves (docs/VALIDATION.md, "cross-hatch window"). The state is a pure function of the finished runs on disk: rerunning any mode resumes.
 
    Onset (--onset): the optimum cell (or --lx/--ly) cooled f 0 -> 1 and heated back
    (ramp = f, unload = 1) in one scene <prefix>_onset.scene; --collect writes f, direction,
@@ -58,6 +62,7 @@ typedef struct cell_params {
     const char *prefix;
     const char *fem;             /* lce-fem binary */
     double step;                 /* window step in units of t */
+    int step_nodes;              /* > 0: the step is this many base spacings (exact spacing) */
     double fine, fine2;          /* spacing refinement of the optimum cell(s); fine2 0 = none */
     int jobs;                    /* parallel jobs for --run */
     int max_windows;
@@ -87,6 +92,7 @@ static const cell_opt cell_opts[] = {
     {"--prefix", "P", "out/cell", "prefix of every file written (scenes, runs, landscape, rows)"},
     {"--fem", "PATH", "bin/lce-fem", "the lce-fem program each job runs (as PATH [-r] SCENE)"},
     {"--step", "D", "0.1", "window step in units of the thickness t, in (0, 1]"},
+    {"--step-nodes", "N", "0", "step of N base spacings, estimate rounded to whole spacings: every cell keeps the base spacing exactly (0: --step), 0..64"},
     {"--fine", "F", "1.5", "the optimum cell's nodes per length relative to the base scene, in [1, 4]"},
     {"--fine2", "F", "0", "a second mesh of the optimum cell for the convergence tolerance (0 = none), in [1, 4]"},
     {"-j", "N", "1", "jobs run at the same time by --run, 1..64"},
@@ -173,6 +179,7 @@ static int cell_parse_args(cell_params *P, int argc, char **argv)
         else if (!strcmp(a, "--prefix")) P->prefix = v;
         else if (!strcmp(a, "--fem")) P->fem = v;
         else if (!strcmp(a, "--step")) { CELL_NUM(1e-6, 1, P->step); if (P->step <= 0) { fprintf(stderr, "lce-cell: --step must be > 0\n"); return CELL_EUSAGE; } }
+        else if (!strcmp(a, "--step-nodes")) { CELL_NUM(0, 64, x); if (x != floor(x)) { fprintf(stderr, "lce-cell: --step-nodes '%s' is not an integer\n", v); return CELL_EUSAGE; } P->step_nodes = (int)x; }
         else if (!strcmp(a, "--fine")) { CELL_NUM(1, 4, P->fine); }
         else if (!strcmp(a, "--fine2")) { CELL_NUM(0, 4, P->fine2); if (P->fine2 != 0 && P->fine2 < 1) { fprintf(stderr, "lce-cell: --fine2 is 0 or in [1, 4]\n"); return CELL_EUSAGE; } }
         else if (!strcmp(a, "-j")) { CELL_NUM(1, 64, x); if (x != floor(x)) { fprintf(stderr, "lce-cell: -j '%s' is not an integer\n", v); return CELL_EUSAGE; } P->jobs = (int)x; }
@@ -616,7 +623,7 @@ typedef struct cell_state {
     const cell_params *P;
     const cell_base *B;
     double a1, a2;             /* grid origin (the estimate) */
-    double d;                  /* step [length] */
+    double dx, dy;             /* window steps along x and y [length] */
     cell_window win[CELL_MAXWIN];
     int nwin;
     int converged;             /* the last window holds the minimum */
@@ -700,7 +707,7 @@ static int cell_state_build(cell_state *S)
                 int st;
                 k = (j + 1) * 3 + (i + 1);
                 cell_cell_name(name, sizeof name, pc + i, qc + j);
-                cell_job_make(&J, S, name, S->a1 + (pc + i) * S->d, S->a2 + (qc + j) * S->d, 1.0);
+                cell_job_make(&J, S, name, S->a1 + (pc + i) * S->dx, S->a2 + (qc + j) * S->dy, 1.0);
                 if (!(J.Lx > 0 && J.Ly > 0)) {
                     fprintf(stderr, "lce-cell: window %d reaches Lx = %g, Ly = %g <= 0: the estimate or the landscape is off\n", w, J.Lx, J.Ly);
                     return CELL_EFAIL;
@@ -727,8 +734,8 @@ static int cell_state_build(cell_state *S)
         W->decision = v;
         if (v == 0) {
             S->converged = 1;
-            S->a1s = S->a1 + (pc + W->us) * S->d;
-            S->a2s = S->a2 + (qc + W->vs) * S->d;
+            S->a1s = S->a1 + (pc + W->us) * S->dx;
+            S->a2s = S->a2 + (qc + W->vs) * S->dy;
             S->Es = cell_quad_eval(W->c, W->us, W->vs);
             S->nstep = 0;
             return CELL_OK;
@@ -736,7 +743,7 @@ static int cell_state_build(cell_state *S)
         if (v < 0) {
             fprintf(stderr, "lce-cell: window %d (centre Lx/t = %.4f, Ly/t = %.4f): the fit is not convex and the centre is the lowest run: "
                             "no direction to move (noisy energies? converge the runs tighter)\n",
-                    w, (S->a1 + pc * S->d) / S->B->t, (S->a2 + qc * S->d) / S->B->t);
+                    w, (S->a1 + pc * S->dx) / S->B->t, (S->a2 + qc * S->dy) / S->B->t);
             return CELL_EFAIL;
         }
         if (!P->quiet && w >= S->nprinted && (S->nprinted = w + 1) > 0)
@@ -889,7 +896,7 @@ static int cell_write_landscape(const cell_state *S)
 {
     const cell_window *W;
     char path[CELL_PATH + 32];
-    double eref, t = S->B->t, d = S->d, xs[3][3], ys[3][3], fx[3][41], fy[3][41], ox[1], oy[1];
+    double eref, t = S->B->t, dx = S->dx, dy = S->dy, xs[3][3], ys[3][3], fx[3][41], fy[3][41], ox[1], oy[1];
     char lab[6][64];
     lce_svg_series_t ser[7];
     lce_svg_plot_t pl;
@@ -897,8 +904,8 @@ static int cell_write_landscape(const cell_state *S)
     cell_buf b = {NULL, 0, 0, 0};
     int w, k, j, i, ns = 0, last = -1, rc = CELL_OK;
     char title[200];
-    cell_bprintf(&b, "# lce-cell landscape: energy per reference volume of the calibrated cells; t = %.10g, step %.10g t;"
-                     " fit E = c0 + c1 u + c2 v + c3 u^2 + c4 u v + c5 v^2, u = (Lx - Lx_centre)/(step t)\n", t, d / t);
+    cell_bprintf(&b, "# lce-cell landscape: energy per reference volume of the calibrated cells; t = %.10g, steps %.10g t (x), %.10g t (y);"
+                     " fit E = c0 + c1 u + c2 v + c3 u^2 + c4 u v + c5 v^2, u = (Lx - Lx_centre)/step_x, v likewise\n", t, dx / t, dy / t);
     cell_bprintf(&b, "window,p,q,Lx_over_t,Ly_over_t,nx,ny,nz,energy_density,amplitude_over_t,converged,fit,wall_s\n");
     for (w = 0; w < S->nwin; w++) {
         W = &S->win[w];
@@ -909,7 +916,7 @@ static int cell_write_landscape(const cell_state *S)
             cell_job J;
             char nm[64];
             cell_cell_name(nm, sizeof nm, p, q);
-            cell_job_make(&J, S, nm, S->a1 + p * d, S->a2 + q * d, 1.0);
+            cell_job_make(&J, S, nm, S->a1 + p * dx, S->a2 + q * dy, 1.0);
             cell_bprintf(&b, "%d,%d,%d,%.8f,%.8f,%d,%d,%d,%.12e,%.6f,%d,%.12e,%.1f\n", w, p, q, J.Lx / t, J.Ly / t, J.nx, J.ny, J.nz,
                          W->E[k], W->amp[k], W->conv[k], cell_quad_eval(W->c, k % 3 - 1, k / 3 - 1), W->wall[k]);
         }
@@ -942,12 +949,12 @@ static int cell_write_landscape(const cell_state *S)
     if (S->converged) eref = S->Es;
     memset(ser, 0, sizeof ser);
     for (j = 0; j < 3; j++) {
-        for (i = 0; i < 3; i++) { xs[j][i] = (S->a1 + (W->pc + i - 1) * d) / t; ys[j][i] = W->E[3 * j + i] - eref; }
+        for (i = 0; i < 3; i++) { xs[j][i] = (S->a1 + (W->pc + i - 1) * dx) / t; ys[j][i] = W->E[3 * j + i] - eref; }
         for (i = 0; i < 41; i++) {
             double u = -1.25 + 2.5 * i / 40.0;
-            fx[j][i] = (S->a1 + (W->pc + u) * d) / t; fy[j][i] = cell_quad_eval(W->c, u, j - 1) - eref;
+            fx[j][i] = (S->a1 + (W->pc + u) * dx) / t; fy[j][i] = cell_quad_eval(W->c, u, j - 1) - eref;
         }
-        snprintf(lab[j], sizeof lab[j], "Ly/t = %.3f", (S->a2 + (W->qc + j - 1) * d) / t);
+        snprintf(lab[j], sizeof lab[j], "Ly/t = %.3f", (S->a2 + (W->qc + j - 1) * dy) / t);
         ser[ns].x = xs[j]; ser[ns].y = ys[j]; ser[ns].n = 3; ser[ns].style = 1; ser[ns].color = col[j]; ser[ns].label = lab[j]; ns++;
         ser[ns].x = fx[j]; ser[ns].y = fy[j]; ser[ns].n = 41; ser[ns].style = 0; ser[ns].color = col[j]; ns++;
     }
@@ -1314,7 +1321,9 @@ int cell_main(int argc, char **argv)
     if ((rc = cell_base_load(&B, P.base))) { free(B.text); return rc; }
     S = (cell_state *)calloc(1, sizeof *S);
     if (!S) { free(B.text); return CELL_EFAIL; }
-    S->P = &P; S->B = &B; S->d = P.step * B.t;
+    S->P = &P; S->B = &B;
+    S->dx = S->dy = P.step * B.t;
+    if (P.step_nodes) { S->dx = P.step_nodes * B.hx; S->dy = P.step_nodes * B.hy; }
     cell_stop = 0;
     if (P.a1 > 0) { S->a1 = P.a1; S->a2 = P.a2; }
     else if (P.from_summary) {
@@ -1327,10 +1336,16 @@ int cell_main(int argc, char **argv)
             cell_summary_free(&sm);
         }
     } else if (P.from_height) rc = cell_estimate_height(&S->a1, &S->a2, P.from_height);
+    if (!rc && S->a1 > 0 && P.step_nodes) {
+        /* on the lattice of the base spacing: every cell then has exactly that spacing, and the
+           energies of the window differ by the cell's shape only, not by the mesh's bias */
+        S->a1 = cell_nodes(S->a1, B.hx) * B.hx;
+        S->a2 = cell_nodes(S->a2, B.hy) * B.hy;
+    }
     if (!rc && S->a1 > 0) {
         if (!P.quiet) printf("estimate: a1/t = %.6f, a2/t = %.6f (t = %g)\n", S->a1 / B.t, S->a2 / B.t, B.t);
-        if (S->a1 - S->d <= 0 || S->a2 - S->d <= 0) {
-            fprintf(stderr, "lce-cell: the estimate (%g, %g) is within one step (%g) of zero\n", S->a1, S->a2, S->d); rc = CELL_EINPUT;
+        if (S->a1 - S->dx <= 0 || S->a2 - S->dy <= 0) {
+            fprintf(stderr, "lce-cell: the estimate (%g, %g) is within one step (%g, %g) of zero\n", S->a1, S->a2, S->dx, S->dy); rc = CELL_EINPUT;
         }
     }
     if (!rc) {

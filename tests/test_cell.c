@@ -268,6 +268,43 @@ static void test_search(void)
     CHECK(rc == 1);
 }
 
+/* --step-nodes: the window on the lattice of the base spacing (hx = hy = 0.009375 = 0.1875 t):
+   the estimate is rounded to whole spacings, every calibrated cell has Lx/nx = hx and Ly/ny = hy
+   exactly, and the exact quadratic still gives the exact optimum */
+static void test_step_nodes(void)
+{
+    char fem[700], base[700], prefix[700];
+    const double t = 0.05, hx = 0.075 / 8, hy = 0.15 / 16;
+    char *csv, *line, *rows;
+    int rc, n = 0, bad = 0;
+    snprintf(fem, sizeof fem, "%s", path_in("fake.sh"));
+    snprintf(base, sizeof base, "%s", path_in("base.scene"));
+    snprintf(prefix, sizeof prefix, "%s/n/c", g_dir);
+    rc = run_cell("--plan", "-q", "--step-nodes", "1", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base, (char *)NULL);
+    CHECK(rc == 0);
+    csv = cell_read_text(path_in("n/c_x+1_y-1.scene"), NULL); /* a2 = 0.156 -> 17 hy = 0.159375 */
+    CHECK_MSG(csv && strstr(csv, "Lx = 0.084375\n") && strstr(csv, "Ly = 0.15\n") && strstr(csv, "nx = 9\n") && strstr(csv, "ny = 16\n"),
+              "%s", csv ? csv : "(none)");
+    free(csv);
+    rc = run_cell("--run", "-q", "-j", "2", "--step-nodes", "1", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base, (char *)NULL);
+    CHECK(rc == 0);
+    csv = cell_read_text(path_in("n/c_landscape.csv"), NULL);
+    for (line = csv; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+        int w, p, q, nx, ny, nz;
+        double lx, ly;
+        if (sscanf(line, "%d,%d,%d,%lf,%lf,%d,%d,%d", &w, &p, &q, &lx, &ly, &nx, &ny, &nz) != 8) continue;
+        n++;
+        bad += fabs(lx * t / nx - hx) > 1e-9 * hx || fabs(ly * t / ny - hy) > 1e-9 * hy;
+    }
+    CHECK_MSG(n >= 9 && bad == 0, "%d cells, %d off the base spacing", n, bad);
+    free(csv);
+    rows = cell_read_text(path_in("n/c_cells_row.csv"), NULL);
+    CHECK_MSG(rows && strstr(rows, "1.5,0.05,1.850000,3.070000,0.250000,1.000000000000e+00,15x25x7"), "%s", rows ? rows : "(no rows)");
+    free(rows);
+    CHECK(run_cell("--plan", "-q", "--step-nodes", "1.5", "-a", "0.075", "-b", "0.156", "--prefix", prefix, base, (char *)NULL) == 2);
+    CHECK(run_cell("--plan", "-q", "--step-nodes", "65", "-a", "0.075", "-b", "0.156", "--prefix", prefix, base, (char *)NULL) == 2);
+}
+
 /* --plot-cells: two SVGs from a cells CSV (rows in any order), bad input refused */
 static void test_plot_cells(void)
 {
@@ -346,6 +383,7 @@ int main(void)
     test_window();
     test_estimate();
     test_search();
+    test_step_nodes();
     test_errors();
     test_plot_cells();
     if (!th_fail) { snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir); if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", g_dir); }
