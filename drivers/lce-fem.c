@@ -413,7 +413,7 @@ static void summary_write(run *R, FILE *u, int full, const lce_fem_pattern_t *pa
     {
         int ij[2];
         double k = lce_fem_surface_curvature(&R->fem, ij);
-        fprintf(u, "surface curvature: max |kappa| t = %.4f at top node (%d, %d); h/t = %.4f (a crease: of order t/h and above)\n",
+        fprintf(u, "surface curvature: max |kappa| t = %.4f at top node (%d, %d); h/t = %.4f (a smooth surface: converges as h -> 0; a crease: grows like t/h)\n",
                 k * R->fem.L[2], ij[0], ij[1], R->fem.h[0] / R->fem.L[2]);
     }
     onset_report(R, u, "");
