@@ -874,6 +874,17 @@ typedef struct lce_fem_pattern {
    profile's curvature. A smooth pattern's value converges under refinement; a crease (a fold of
    the surface onto itself) gives values of order 1/h and above. ij may be NULL. */
 LCEDEF double lce_fem_surface_curvature(const lce_fem_t *fem, int ij[2]);
+/* the same curvature at the pattern's scale: the top nodes' displacements low-passed to their
+   Fourier modes of wavelength > lmin (|k| < kc = 2 pi / lmin, periodic cell), each weighted by
+   the Hann window cos^2(pi/2 |k|/kc) (0.92 at |k| = kc/4, 0.5 at kc/2), the surface's principal
+   curvatures evaluated from that series on a grid twice as fine as the nodes. A
+   mesh-scale oscillation (a zig-zag of one node, which a relaxed law's flat directions allow)
+   inflates lce_fem_surface_curvature like 1/h; this value ignores it and converges under mesh
+   refinement at a fixed lmin. Two cut-offs tell the shapes apart: a smooth surface gives about
+   the same value once lmin is below its finest feature, a fold's value keeps growing as lmin
+   shrinks. at (may be NULL) gets the reference (X, Y) of the maximum. Allocates; returns -1 if
+   it cannot (lmin <= 0, no memory). */
+LCEDEF double lce_fem_surface_curvature_smooth(const lce_fem_t *fem, double lmin, double at[2]);
 /* 2D DFT (O(nx ny (nx + ny)), allocates) of h[j nx + i] on a periodic Lx x Ly grid */
 LCEDEF lce_result lce_fem_pattern(lce_fem_pattern_t *out, const double *hgt, int nx, int ny,
                                   double Lx, double Ly, const double n0[3]);
@@ -8443,6 +8454,110 @@ LCEDEF double lce_fem_surface_curvature(const lce_fem_t *fem, int ij[2])
             k = fabs(H) + sqrt(H * H - K > 0 ? H * H - K : 0);
             if (k > best) { best = k; if (ij) { ij[0] = i; ij[1] = j; } }
         }
+    return best;
+}
+
+/* The top surface r(X, Y) = Fbar X + u(X, Y), u written as its windowed Fourier series
+   u = sum_m w_m c_m exp(i (kx X + ky Y)) over the kept modes (both signs of each: the series is
+   real); derivatives of the series are exact, so the curvature is that of the smooth surface
+   the windowed modes describe. Cost: the DFT of the kept modes (separable) and M modes at
+   4 nx ny points. */
+LCEDEF double lce_fem_surface_curvature_smooth(const lce_fem_t *fem, double lmin, double at[2])
+{
+    const int nx = fem->nx, ny = fem->ny, plane = ny <= 2;
+    const long top = (long)nx * ny * (fem->nz - 1);
+    const double Lx = fem->L[0], Ly = fem->L[1], kc2 = 1.0 / (lmin * lmin);
+    int P, Q, np, nq, p, q, i, j, c, gx, gy;
+    double *rowre = NULL, *rowim = NULL, *cre = NULL, *cim = NULL, *ex = NULL, *ey = NULL, best = 0;
+    if (!(lmin > 0)) return -1;
+    if (at) at[0] = at[1] = 0;
+    P = (int)floor(Lx / lmin); if (P > nx / 2) P = nx / 2;
+    Q = plane ? 0 : (int)floor(Ly / lmin); if (Q > ny / 2) Q = ny / 2;
+    np = 2 * P + 1; nq = 2 * Q + 1;
+    rowre = (double *)LCE_MALLOC(sizeof(double) * 3 * (size_t)np * ny);
+    rowim = (double *)LCE_MALLOC(sizeof(double) * 3 * (size_t)np * ny);
+    cre = (double *)LCE_MALLOC(sizeof(double) * 3 * (size_t)np * nq);
+    cim = (double *)LCE_MALLOC(sizeof(double) * 3 * (size_t)np * nq);
+    ex = (double *)LCE_MALLOC(sizeof(double) * 2 * (size_t)np * 2 * nx);
+    ey = (double *)LCE_MALLOC(sizeof(double) * 2 * (size_t)nq * 2 * ny);
+    if (!rowre || !rowim || !cre || !cim || !ex || !ey) { best = -1; goto done; }
+    /* along x for every row: rowre/im[(c np + p + P) ny + j] */
+    for (c = 0; c < 3; c++)
+        for (p = -P; p <= P; p++)
+            for (j = 0; j < ny; j++) {
+                double sr = 0, si = 0;
+                for (i = 0; i < nx; i++) {
+                    double v = fem->u[3 * (top + i + (long)nx * j) + c], a = -2 * LCE__PI * (double)p * i / nx;
+                    sr += v * cos(a); si += v * sin(a);
+                }
+                rowre[((long)c * np + p + P) * ny + j] = sr; rowim[((long)c * np + p + P) * ny + j] = si;
+            }
+    /* along y; modes outside the disc |k| <= 2 pi / lmin are zeroed; a Nyquist mode (p = nx/2,
+       q = ny/2) appears at both signs, so it is halved */
+    for (c = 0; c < 3; c++)
+        for (p = -P; p <= P; p++)
+            for (q = -Q; q <= Q; q++) {
+                double sr = 0, si = 0, w = 1.0 / ((double)nx * ny), kr;
+                long k = ((long)c * np + p + P) * nq + q + Q;
+                kr = (double)p * p / (Lx * Lx) + (plane ? 0 : (double)q * q / (Ly * Ly));
+                if (kr >= kc2) { cre[k] = cim[k] = 0; continue; }
+                /* Hann window cos^2(pi/2 |k|/kc): a sharp cut-off rings (Gibbs) where the
+                   displacement is steep, and the rings' curvature can exceed the surface's */
+                w *= cos(0.5 * LCE__PI * sqrt(kr / kc2)) * cos(0.5 * LCE__PI * sqrt(kr / kc2));
+                for (j = 0; j < ny; j++) {
+                    double a = -2 * LCE__PI * (double)q * j / ny, rr = rowre[((long)c * np + p + P) * ny + j], ri = rowim[((long)c * np + p + P) * ny + j];
+                    sr += rr * cos(a) - ri * sin(a); si += rr * sin(a) + ri * cos(a);
+                }
+                if (p != 0 && 2 * abs(p) == nx) w *= 0.5;
+                if (q != 0 && 2 * abs(q) == ny) w *= 0.5;
+                cre[k] = sr * w; cim[k] = si * w;
+            }
+    /* exp(i kx X) on the doubled grid */
+    for (p = -P; p <= P; p++)
+        for (gx = 0; gx < 2 * nx; gx++) {
+            double a = 2 * LCE__PI * (double)p * gx / (2.0 * nx);
+            ex[2 * ((long)(p + P) * 2 * nx + gx)] = cos(a); ex[2 * ((long)(p + P) * 2 * nx + gx) + 1] = sin(a);
+        }
+    for (q = -Q; q <= Q; q++)
+        for (gy = 0; gy < 2 * ny; gy++) {
+            double a = 2 * LCE__PI * (double)q * gy / (2.0 * ny);
+            ey[2 * ((long)(q + Q) * 2 * ny + gy)] = cos(a); ey[2 * ((long)(q + Q) * 2 * ny + gy) + 1] = sin(a);
+        }
+    for (gy = 0; gy < (plane ? 1 : 2 * ny); gy++)
+        for (gx = 0; gx < 2 * nx; gx++) {
+            double rX[3], rY[3], rXX[3], rXY[3], rYY[3], n[3], nn, E, F, G, L, M, N, D, H, K, kap;
+            for (c = 0; c < 3; c++) {
+                double dX = 0, dY = 0, dXX = 0, dXY = 0, dYY = 0;
+                for (p = -P; p <= P; p++) {
+                    const double kx = 2 * LCE__PI * p / Lx, *e1 = ex + 2 * ((long)(p + P) * 2 * nx + gx);
+                    for (q = -Q; q <= Q; q++) {
+                        const long k = ((long)c * np + p + P) * nq + q + Q;
+                        const double ky = plane ? 0 : 2 * LCE__PI * q / Ly, *e2 = ey + 2 * ((long)(q + Q) * 2 * ny + gy);
+                        double er, ei, vr, vi;
+                        if (cre[k] == 0 && cim[k] == 0) continue;
+                        er = e1[0] * e2[0] - e1[1] * e2[1]; ei = e1[0] * e2[1] + e1[1] * e2[0];
+                        vr = cre[k] * er - cim[k] * ei; vi = cre[k] * ei + cim[k] * er;  /* c_m e^{i k.X} */
+                        dX -= kx * vi; dY -= ky * vi;                                     /* Re(i k c e) */
+                        dXX -= kx * kx * vr; dXY -= kx * ky * vr; dYY -= ky * ky * vr;
+                    }
+                }
+                rX[c] = fem->Fbar[3 * c] + dX; rY[c] = plane ? fem->Fbar[3 * c + 1] : fem->Fbar[3 * c + 1] + dY;
+                rXX[c] = dXX; rXY[c] = plane ? 0 : dXY; rYY[c] = plane ? 0 : dYY;
+            }
+            lce_v3_cross(n, rX, rY);
+            nn = lce_v3_norm(n);
+            if (!(nn > 0)) continue;
+            for (c = 0; c < 3; c++) n[c] /= nn;
+            E = lce_v3_dot(rX, rX); F = lce_v3_dot(rX, rY); G = lce_v3_dot(rY, rY);
+            L = lce_v3_dot(rXX, n); M = lce_v3_dot(rXY, n); N = lce_v3_dot(rYY, n);
+            D = E * G - F * F;
+            H = (E * N - 2 * F * M + G * L) / (2 * D);
+            K = (L * N - M * M) / D;
+            kap = fabs(H) + sqrt(H * H - K > 0 ? H * H - K : 0);
+            if (kap > best) { best = kap; if (at) { at[0] = gx * fem->h[0] / 2; at[1] = gy * fem->h[1] / 2; } }
+        }
+done:
+    LCE_FREE(rowre); LCE_FREE(rowim); LCE_FREE(cre); LCE_FREE(cim); LCE_FREE(ex); LCE_FREE(ey);
     return best;
 }
 

@@ -413,8 +413,17 @@ static void summary_write(run *R, FILE *u, int full, const lce_fem_pattern_t *pa
     {
         int ij[2];
         double k = lce_fem_surface_curvature(&R->fem, ij);
-        fprintf(u, "surface curvature: max |kappa| t = %.4f at top node (%d, %d); h/t = %.4f (a smooth surface: converges as h -> 0; a crease: grows like t/h)\n",
+        fprintf(u, "surface curvature: max |kappa| t = %.4f at top node (%d, %d); h/t = %.4f (grows like t/h at a crease and at a mesh-scale zig-zag: see the pattern-scale line)\n",
                 k * R->fem.L[2], ij[0], ij[1], R->fem.h[0] / R->fem.L[2]);
+        {
+            /* at the pattern's scale: a smooth surface gives about the same value for both
+               cut-offs, a fold grows from the first to the second */
+            double t = R->fem.L[2], k2 = lce_fem_surface_curvature_smooth(&R->fem, t / 2, NULL);
+            double at[2], k4 = lce_fem_surface_curvature_smooth(&R->fem, t / 4, at);
+            if (k2 >= 0 && k4 >= 0)
+                fprintf(u, "surface curvature, pattern scale: max |kappa| t = %.4f (wavelengths >= t/2), %.4f (>= t/4, at (%.3f, %.3f) t)\n",
+                        k2 * t, k4 * t, at[0] / t, at[1] / t);
+        }
     }
     onset_report(R, u, "");
     fprintf(u, "stages: %d, steps: %ld, wall time: %.1f s\n", R->nrec, R->total_steps, tt);

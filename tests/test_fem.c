@@ -242,6 +242,67 @@ static void test_curvature(void)
     }
 }
 
+/* principal curvature of r(X, Y) = (X + B sin kX, Y, A cos kX cos kY + C cos(kX + kY)) (the
+   profile: A cos kX), from its analytic derivatives: the reference of the pattern-scale curvature */
+static double curv_ref(double A, double B, double C, double k, double X, double Y, int d)
+{
+    double cx = cos(k * X), sx = sin(k * X), cy = d ? cos(k * Y) : 1, sy = d ? sin(k * Y) : 0;
+    double co = d ? C * cos(k * (X + Y)) : 0, so = d ? C * sin(k * (X + Y)) : 0;
+    double rX[3] = {1 + B * k * cx, 0, -A * k * sx * cy - k * so}, rY[3] = {0, 1, -A * k * cx * sy - k * so};
+    double rXX[3] = {-B * k * k * sx, 0, -A * k * k * cx * cy - k * k * co}, rXY[3] = {0, 0, A * k * k * sx * sy - k * k * co};
+    double rYY[3] = {0, 0, d ? -A * k * k * cx * cy - k * k * co : 0}, n[3], nn, E, F, G, L, M, N, D, H, K;
+    lce_v3_cross(n, rX, rY);
+    nn = lce_v3_norm(n);
+    n[0] /= nn; n[1] /= nn; n[2] /= nn;
+    E = lce_v3_dot(rX, rX); F = lce_v3_dot(rX, rY); G = lce_v3_dot(rY, rY);
+    L = lce_v3_dot(rXX, n); M = lce_v3_dot(rXY, n); N = lce_v3_dot(rYY, n);
+    D = E * G - F * F; H = (E * N - 2 * F * M + G * L) / (2 * D); K = (L * N - M * M) / D;
+    return fabs(H) + sqrt(H * H - K > 0 ? H * H - K : 0);
+}
+
+/* pattern-scale curvature: a smooth surface (an in-plane wave, a cross-hatch and an oblique
+   stripe, so every derivative term counts) plus a one-node zig-zag. The zig-zag dominates the
+   nodal curvature; the low-passed one equals that of the smooth surface with each wave scaled by
+   its window weight (the series is exact for these modes) on the doubled grid, and ignores the
+   zig-zag */
+static void test_curvature_smooth(void)
+{
+    int d;
+    for (d = 0; d < 2; d++) {
+        lce_fem_mesh_options_t o = mesh(1.0, 1.0, 0.2, 64, d ? 64 : 1, 3);
+        lce_fem_t fem;
+        const double A = 0.01, B = 0.005, C = 0.004, eps = 3e-4, k = 2 * 3.14159265358979323846;
+        int i, j, g, h;
+        double got, raw, want = 0, at[2];
+        lce_fem_create(&fem, &o);
+        for (j = 0; j < fem.ny; j++)
+            for (i = 0; i < fem.nx; i++) {
+                long a = lce_fem_node(&fem, i, j, fem.nz - 1);
+                double X = i * fem.h[0], Y = j * fem.h[1];
+                fem.u[3 * a] = B * sin(k * X);
+                fem.u[3 * a + 2] = A * cos(k * X) * (d ? cos(k * Y) : 1.0) + (d ? C * cos(k * (X + Y)) : 0) + eps * (((i + j) & 1) ? -1 : 1);
+            }
+        for (h = 0; h < (d ? 128 : 1); h++)
+            for (g = 0; g < 128; g++) {
+                /* the window's weights cos^2(pi/2 |k| lmin / 2 pi), lmin = 0.3: |k| = k for the
+                   in-plane wave and the profile, k sqrt 2 for the cross-hatch and the stripe */
+                const double w1 = cos(0.5 * 3.14159265358979323846 * 0.3 * k / (2 * 3.14159265358979323846));
+                const double w2 = cos(0.5 * 3.14159265358979323846 * 0.3 * k * sqrt(2.0) / (2 * 3.14159265358979323846));
+                double c = curv_ref(A * (d ? w2 * w2 : w1 * w1), B * w1 * w1, C * w2 * w2, k, g / 128.0, h / 128.0, d);
+                if (c > want) want = c;
+            }
+        raw = lce_fem_surface_curvature(&fem, NULL);
+        got = lce_fem_surface_curvature_smooth(&fem, 0.3, at);
+        CHECK_MSG(fabs(got - want) < 1e-10 * want, "%s: pattern-scale curvature %.15g, want %.15g", d ? "3D" : "profile", got, want);
+        CHECK_MSG(raw > 5 * want, "%s: the zig-zag should dominate the nodal curvature: %g against %g", d ? "3D" : "profile", raw, want);
+        CHECK(at[0] >= 0 && at[0] < 1 && at[1] >= 0 && at[1] < 1);
+        /* a cut-off above the pattern's wavelength keeps only the mean: flat */
+        CHECK(lce_fem_surface_curvature_smooth(&fem, 1.5, NULL) < 1e-12);
+        CHECK(lce_fem_surface_curvature_smooth(&fem, 0, NULL) == -1);
+        lce_fem_free(&fem);
+    }
+}
+
 static void test_fast_vs_generic(void)
 {
     lce_fem_t fem;
@@ -674,8 +735,15 @@ static void test_crease(void)
     CHECK_MSG(a242 > 0.10, "creased at lambda_s = 2.42: amp/t = %g", a242);
     {   /* the crease is a cusp: its curvature is set by the mesh (kappa ~ 1/h; flat: ~0) */
         double k = lce_fem_surface_curvature(&fem, NULL) * o.L[2];
-        printf("crease 30x1x31 at 2.42: max surface curvature kappa t = %.2f (t/h = 30)\n", k);
+        double k2 = lce_fem_surface_curvature_smooth(&fem, o.L[2] / 2, NULL) * o.L[2];
+        double k4 = lce_fem_surface_curvature_smooth(&fem, o.L[2] / 4, NULL) * o.L[2];
+        double k8 = lce_fem_surface_curvature_smooth(&fem, o.L[2] / 8, NULL) * o.L[2];
+        printf("crease 30x1x31 at 2.42: max surface curvature kappa t = %.2f (t/h = 30); pattern scale %.2f / %.2f / %.2f "
+               "(wavelengths >= t/2, t/4, t/8)\n", k, k2, k4, k8);
         CHECK_MSG(k > 5, "crease curvature kappa t = %g, want a cusp (> 5)", k);
+        /* a fold: its pattern-scale curvature keeps growing as the cut-off shrinks (a smooth
+           cross-hatch gives about the same value at t/2 and t/4: docs/VALIDATION.md) */
+        CHECK_MSG(k4 > 10 * k2 && k8 > 10 * k4, "crease pattern-scale curvature %g / %g / %g: want a fold's growth", k2, k4, k8);
     }
     m.lambda_s = 2.15;
     lce_fem_solver_reset(&fem);
@@ -770,6 +838,7 @@ int main(void)
     g_beta = 0;
     test_vol_element();
     test_curvature();
+    test_curvature_smooth();
     test_perturb_wave();
     test_plugin_law();
     test_patch(LCE_FEM_VOL_NODAL);
