@@ -8416,9 +8416,26 @@ static void lce__fem_top_rel(const lce_fem_t *fem, int i, int j, int di, int dj,
     for (q = 0; q < 3; q++) r[q] = fem->Fbar[3 * q] * X + fem->Fbar[3 * q + 1] * Y + fem->u[3 * b + q] - fem->u[3 * a + q];
 }
 
-/* the surface r(X, Y) of the top nodes; first and second fundamental forms by central
-   differences: K = (L N - M^2)/(E G - F^2), H = (E N - 2 F M + G L)/(2 (E G - F^2)),
-   |kappa|max = |H| + sqrt(H^2 - K) */
+/* largest |principal curvature| of a parametrised surface from r_X, r_Y, r_XX, r_XY, r_YY:
+   K = (L N - M^2)/(E G - F^2), H = (E N - 2 F M + G L)/(2 (E G - F^2)), |kappa|max = |H| +
+   sqrt(H^2 - K); -1 where the tangents are parallel (no normal) */
+static double lce__surf_kappa(const double rX[3], const double rY[3], const double rXX[3], const double rXY[3], const double rYY[3])
+{
+    double n[3], nn, E, F, G, L, M, N, D, H, K;
+    int q;
+    lce_v3_cross(n, rX, rY);
+    nn = lce_v3_norm(n);
+    if (!(nn > 0)) return -1;
+    for (q = 0; q < 3; q++) n[q] /= nn;
+    E = lce_v3_dot(rX, rX); F = lce_v3_dot(rX, rY); G = lce_v3_dot(rY, rY);
+    L = lce_v3_dot(rXX, n); M = lce_v3_dot(rXY, n); N = lce_v3_dot(rYY, n);
+    D = E * G - F * F;
+    H = (E * N - 2 * F * M + G * L) / (2 * D);
+    K = (L * N - M * M) / D;
+    return fabs(H) + sqrt(H * H - K > 0 ? H * H - K : 0);
+}
+
+/* the surface r(X, Y) of the top nodes; its derivatives by central differences */
 LCEDEF double lce_fem_surface_curvature(const lce_fem_t *fem, int ij[2])
 {
     int i, j, q;
@@ -8426,8 +8443,7 @@ LCEDEF double lce_fem_surface_curvature(const lce_fem_t *fem, int ij[2])
     if (ij) ij[0] = ij[1] = 0;
     for (j = 0; j < fem->ny; j++)
         for (i = 0; i < fem->nx; i++) {
-            double xp[3], xm[3], yp[3], ym[3], pp[3], pm[3], mp[3], mm[3], rX[3], rY[3], rXX[3], rYY[3], rXY[3], n[3];
-            double E, F, G, L, M, N, D, H, K, k, nn;
+            double xp[3], xm[3], yp[3], ym[3], pp[3], pm[3], mp[3], mm[3], rX[3], rY[3], rXX[3], rYY[3], rXY[3], k;
             const double hx = fem->h[0], hy = fem->h[1];
             lce__fem_top_rel(fem, i, j, 1, 0, xp); lce__fem_top_rel(fem, i, j, -1, 0, xm);
             for (q = 0; q < 3; q++) { rX[q] = (xp[q] - xm[q]) / (2 * hx); rXX[q] = (xp[q] + xm[q]) / (hx * hx); }
@@ -8442,16 +8458,7 @@ LCEDEF double lce_fem_surface_curvature(const lce_fem_t *fem, int ij[2])
             } else {   /* plane strain: a straight generator along y */
                 for (q = 0; q < 3; q++) { rY[q] = fem->Fbar[3 * q + 1]; rYY[q] = rXY[q] = 0; }
             }
-            lce_v3_cross(n, rX, rY);
-            nn = lce_v3_norm(n);
-            if (!(nn > 0)) continue;
-            for (q = 0; q < 3; q++) n[q] /= nn;
-            E = lce_v3_dot(rX, rX); F = lce_v3_dot(rX, rY); G = lce_v3_dot(rY, rY);
-            L = lce_v3_dot(rXX, n); M = lce_v3_dot(rXY, n); N = lce_v3_dot(rYY, n);
-            D = E * G - F * F;
-            H = (E * N - 2 * F * M + G * L) / (2 * D);
-            K = (L * N - M * M) / D;
-            k = fabs(H) + sqrt(H * H - K > 0 ? H * H - K : 0);
+            k = lce__surf_kappa(rX, rY, rXX, rXY, rYY);
             if (k > best) { best = k; if (ij) { ij[0] = i; ij[1] = j; } }
         }
     return best;
@@ -8525,7 +8532,7 @@ LCEDEF double lce_fem_surface_curvature_smooth(const lce_fem_t *fem, double lmin
         }
     for (gy = 0; gy < (plane ? 1 : 2 * ny); gy++)
         for (gx = 0; gx < 2 * nx; gx++) {
-            double rX[3], rY[3], rXX[3], rXY[3], rYY[3], n[3], nn, E, F, G, L, M, N, D, H, K, kap;
+            double rX[3], rY[3], rXX[3], rXY[3], rYY[3], kap;
             for (c = 0; c < 3; c++) {
                 double dX = 0, dY = 0, dXX = 0, dXY = 0, dYY = 0;
                 for (p = -P; p <= P; p++) {
@@ -8544,16 +8551,7 @@ LCEDEF double lce_fem_surface_curvature_smooth(const lce_fem_t *fem, double lmin
                 rX[c] = fem->Fbar[3 * c] + dX; rY[c] = plane ? fem->Fbar[3 * c + 1] : fem->Fbar[3 * c + 1] + dY;
                 rXX[c] = dXX; rXY[c] = plane ? 0 : dXY; rYY[c] = plane ? 0 : dYY;
             }
-            lce_v3_cross(n, rX, rY);
-            nn = lce_v3_norm(n);
-            if (!(nn > 0)) continue;
-            for (c = 0; c < 3; c++) n[c] /= nn;
-            E = lce_v3_dot(rX, rX); F = lce_v3_dot(rX, rY); G = lce_v3_dot(rY, rY);
-            L = lce_v3_dot(rXX, n); M = lce_v3_dot(rXY, n); N = lce_v3_dot(rYY, n);
-            D = E * G - F * F;
-            H = (E * N - 2 * F * M + G * L) / (2 * D);
-            K = (L * N - M * M) / D;
-            kap = fabs(H) + sqrt(H * H - K > 0 ? H * H - K : 0);
+            kap = lce__surf_kappa(rX, rY, rXX, rXY, rYY);
             if (kap > best) { best = kap; if (at) { at[0] = gx * fem->h[0] / 2; at[1] = gy * fem->h[1] / 2; } }
         }
 done:

@@ -7,11 +7,11 @@
    the top, +y up) and appends a row to <prefix>_waves.csv:
      frame,input,step,amplitude_over_t,rms_over_t,mx1,my1,wavelength1_over_t,angle1_deg,power1,
      mx2,my2,wavelength2_over_t,angle2_deg,power2,a1_over_t,a2_over_t,curvature_max_t,
-     curvature_t2_t,curvature_t4_t
+     curvature_t2_t,curvature_t4_t,curvature_t8_t
    (the two strongest Fourier modes, k = 2 pi (mx/Lx, my/Ly), angle to n0; a1 = Lx/|mx1|,
    a2 = Ly/|my1|, the unit cell of a cross-hatch (mx1, +-my1), empty when mx1 or my1 is 0;
    the largest surface curvature times t, lce_fem_surface_curvature, for checkpoint inputs, and
-   at the pattern's scale, lce_fem_surface_curvature_smooth with wavelengths >= t/2 and >= t/4).
+   at the pattern's scale, lce_fem_surface_curvature_smooth with wavelengths > t/2, t/4, t/8).
    The PNG has axes in units of t, a colour bar of height/t and the director n0.
    --tile TX TY repeats the periodic height map TX x TY times in the PNG (e.g. an optimum unit cell
    shown over a larger area).
@@ -116,7 +116,7 @@ int main(int argc, char **argv)
     if (csv) { fclose(csv); csv = fopen(path, "a"); }
     else if ((csv = fopen(path, "w")) != NULL)
         fprintf(csv, "frame,input,step,amplitude_over_t,rms_over_t,mx1,my1,wavelength1_over_t,angle1_deg,power1,"
-                     "mx2,my2,wavelength2_over_t,angle2_deg,power2,a1_over_t,a2_over_t,curvature_max_t,curvature_t2_t,curvature_t4_t\n");
+                     "mx2,my2,wavelength2_over_t,angle2_deg,power2,a1_over_t,a2_over_t,curvature_max_t,curvature_t2_t,curvature_t4_t,curvature_t8_t\n");
     if (!csv) { fprintf(stderr, "lce-frames: cannot write %s\n", path); free(h); lce_fem_free(&fem); free(in); return 3; }
     for (k = 0; k < nin && !rc; k++) {
         size_t len = strlen(in[k]);
@@ -171,9 +171,9 @@ int main(int argc, char **argv)
             fprintf(csv, ",%.5f,%.5f", fem.L[0] / abs(pat.mode[0].mx) / t, fem.L[1] / abs(pat.mode[0].my) / t);
         else fprintf(csv, ",,");
         if (step >= 0) /* needs the full state */
-            fprintf(csv, ",%.4f,%.4f,%.4f\n", lce_fem_surface_curvature(&fem, NULL) * t, lce_fem_surface_curvature_smooth(&fem, t / 2, NULL) * t,
-                    lce_fem_surface_curvature_smooth(&fem, t / 4, NULL) * t);
-        else fprintf(csv, ",,,\n");
+            fprintf(csv, ",%.4f,%.4f,%.4f,%.4f\n", lce_fem_surface_curvature(&fem, NULL) * t, lce_fem_surface_curvature_smooth(&fem, t / 2, NULL) * t,
+                    lce_fem_surface_curvature_smooth(&fem, t / 4, NULL) * t, lce_fem_surface_curvature_smooth(&fem, t / 8, NULL) * t);
+        else fprintf(csv, ",,,,\n");
         printf("frame %d: %s step %ld amplitude/t %.4f mode (%d, %d) wavelength/t %.4f angle %.1f deg -> %s (colour -%g..%g t)\n", (int)first + k,
                in[k], step, pat.amplitude / t, pat.mode[0].mx, pat.mode[0].my, pat.mode[0].wavelength / t, pat.mode[0].angle, path, range, range);
     }

@@ -315,7 +315,7 @@ int main(void)
     CHECK(drv_has("fr_summary.txt", "volume change J: elements "));
     expect(0, NULL, "$B/lce-frames -o tile --tile 3 2 fr.scene fr.ckpt fr_height.csv");
     CHECK(drv_exists("tile_0001.png") && drv_exists("tile_0002.png"));
-    CHECK(drv_has("tile_waves.csv", "a1_over_t,a2_over_t,curvature_max_t,curvature_t2_t,curvature_t4_t\n"));
+    CHECK(drv_has("tile_waves.csv", "a1_over_t,a2_over_t,curvature_max_t,curvature_t2_t,curvature_t4_t,curvature_t8_t\n"));
     {
         static char w[4096];
         int rows = 0;
