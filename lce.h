@@ -1,4 +1,4 @@
-/* lce.h - v0.3.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.3.2 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -95,6 +95,7 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.3.2  lce_fem_surface_curvature_smooth (the surface's curvature at the pattern's scale).
      0.3.1  lce_fem_perturb_wave (seeded surface waves); the Fourier preconditioner transforms
             half the spectrum and batches its FFTs (same results, ~1.35x cheaper).
      0.3.0  vol_element: a fraction of the bulk term per element (the element-volume modes of
@@ -120,8 +121,8 @@
 
 #define LCE_VERSION_MAJOR 0
 #define LCE_VERSION_MINOR 3
-#define LCE_VERSION_PATCH 1
-#define LCE_VERSION_STRING "0.3.0"
+#define LCE_VERSION_PATCH 2
+#define LCE_VERSION_STRING "0.3.2"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -872,7 +873,8 @@ typedef struct lce_fem_pattern {
 /* largest principal curvature |kappa| of the deformed top surface (1/length; central differences
    of the top nodes' positions, periodic) and the top node (i, j) where it is; for ny <= 2 the x-z
    profile's curvature. A smooth pattern's value converges under refinement; a crease (a fold of
-   the surface onto itself) gives values of order 1/h and above. ij may be NULL. */
+   the surface onto itself) gives values of order 1/h and above, and so does a one-node zig-zag
+   riding on a smooth surface (lce_fem_surface_curvature_smooth tells them apart). ij may be NULL. */
 LCEDEF double lce_fem_surface_curvature(const lce_fem_t *fem, int ij[2]);
 /* the same curvature at the pattern's scale: the top nodes' displacements low-passed to their
    Fourier modes of wavelength > lmin (|k| < kc = 2 pi / lmin, periodic cell), each weighted by
@@ -8499,8 +8501,8 @@ LCEDEF double lce_fem_surface_curvature_smooth(const lce_fem_t *fem, double lmin
                 }
                 rowre[((long)c * np + p + P) * ny + j] = sr; rowim[((long)c * np + p + P) * ny + j] = si;
             }
-    /* along y; modes outside the disc |k| <= 2 pi / lmin are zeroed; a Nyquist mode (p = nx/2,
-       q = ny/2) appears at both signs, so it is halved */
+    /* along y; modes with |k| >= kc are dropped, the others weighted by the window; a Nyquist
+       mode (p = nx/2, q = ny/2) appears at both signs, so it is halved */
     for (c = 0; c < 3; c++)
         for (p = -P; p <= P; p++)
             for (q = -Q; q <= Q; q++) {

@@ -494,12 +494,28 @@ static void test_rng(void)
     }
 }
 
+/* the version is stated three times (first line, string, numbers): they agree */
+static void test_version(void)
+{
+    char want[64], line[256] = "", tag[80];
+    FILE *fp = fopen("lce.h", "r");
+    snprintf(want, sizeof want, "%d.%d.%d", LCE_VERSION_MAJOR, LCE_VERSION_MINOR, LCE_VERSION_PATCH);
+    CHECK_MSG(!strcmp(want, LCE_VERSION_STRING), "LCE_VERSION_STRING %s, numbers %s", LCE_VERSION_STRING, want);
+    if (fp) {
+        if (!fgets(line, sizeof line, fp)) line[0] = 0;
+        fclose(fp);
+        snprintf(tag, sizeof tag, " - v%s - ", want);
+        CHECK_MSG(strstr(line, tag) != NULL, "lce.h's first line '%s' does not name v%s", line, want);
+    }
+}
+
 int main(void)
 {
     static const lce_law_kind laws[5] = {LCE_LAW_NH, LCE_LAW_NH_SPONT, LCE_LAW_IDEAL, LCE_LAW_NI, LCE_LAW_NI};
     static const char *nm[5] = {"nh", "nh-spont", "ideal", "ni", "mix"};
     int l;
     lce_rng_seed(&rng, 20261212);
+    test_version();
     test_rng();
     test_eigen();
     for (l = 0; l < 5; l++) {
