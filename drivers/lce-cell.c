@@ -15,9 +15,10 @@
    mesh-convergence tolerance. Every window lies on the grid of step d t through (a1, a2), so windows
    share runs. With --step-nodes N the step is N base spacings along each axis and (a1, a2) is
    rounded to whole spacings: every cell then has the base's spacing exactly. Otherwise the node
-   counts are rounded and the spacing varies by up to half a spacing over the cell's length, and
-   so does the discretisation error of the energy, which can be as large as the differences the
-   fit resolves (docs/VALIDATION.md, "cross-hatch window"). The state is a pure function of the finished runs on disk: rerunning any mode resumes.
+   counts are rounded, the spacing varies across the window (by up to 1/(2n) relative for n
+   nodes) and so does the energy's discretisation error, which can exceed the differences the fit
+   resolves (docs/VALIDATION.md, "The window's spacing biases its energies"). The state is a pure
+   function of the finished runs on disk: rerunning any mode resumes.
 
    Onset (--onset): the optimum cell (or --lx/--ly) cooled f 0 -> 1 and heated back
    (ramp = f, unload = 1) in one scene <prefix>_onset.scene; --collect writes f, direction,
