@@ -8490,38 +8490,8 @@ LCEDEF double lce_fem_surface_curvature_smooth(const lce_fem_t *fem, double lmin
     ex = (double *)LCE_MALLOC(sizeof(double) * 2 * (size_t)np * 2 * nx);
     ey = (double *)LCE_MALLOC(sizeof(double) * 2 * (size_t)nq * 2 * ny);
     if (!rowre || !rowim || !cre || !cim || !ex || !ey) { best = -1; goto done; }
-    /* along x for every row: rowre/im[(c np + p + P) ny + j] */
-    for (c = 0; c < 3; c++)
-        for (p = -P; p <= P; p++)
-            for (j = 0; j < ny; j++) {
-                double sr = 0, si = 0;
-                for (i = 0; i < nx; i++) {
-                    double v = fem->u[3 * (top + i + (long)nx * j) + c], a = -2 * LCE__PI * (double)p * i / nx;
-                    sr += v * cos(a); si += v * sin(a);
-                }
-                rowre[((long)c * np + p + P) * ny + j] = sr; rowim[((long)c * np + p + P) * ny + j] = si;
-            }
-    /* along y; modes with |k| >= kc are dropped, the others weighted by the window; a Nyquist
-       mode (p = nx/2, q = ny/2) appears at both signs, so it is halved */
-    for (c = 0; c < 3; c++)
-        for (p = -P; p <= P; p++)
-            for (q = -Q; q <= Q; q++) {
-                double sr = 0, si = 0, w = 1.0 / ((double)nx * ny), kr;
-                long k = ((long)c * np + p + P) * nq + q + Q;
-                kr = (double)p * p / (Lx * Lx) + (plane ? 0 : (double)q * q / (Ly * Ly));
-                if (kr >= kc2) { cre[k] = cim[k] = 0; continue; }
-                /* Hann window cos^2(pi/2 |k|/kc): a sharp cut-off rings (Gibbs) where the
-                   displacement is steep, and the rings' curvature can exceed the surface's */
-                w *= cos(0.5 * LCE__PI * sqrt(kr / kc2)) * cos(0.5 * LCE__PI * sqrt(kr / kc2));
-                for (j = 0; j < ny; j++) {
-                    double a = -2 * LCE__PI * (double)q * j / ny, rr = rowre[((long)c * np + p + P) * ny + j], ri = rowim[((long)c * np + p + P) * ny + j];
-                    sr += rr * cos(a) - ri * sin(a); si += rr * sin(a) + ri * cos(a);
-                }
-                if (p != 0 && 2 * abs(p) == nx) w *= 0.5;
-                if (q != 0 && 2 * abs(q) == ny) w *= 0.5;
-                cre[k] = sr * w; cim[k] = si * w;
-            }
-    /* exp(i kx X) on the doubled grid */
+    /* exp(i kx X) and exp(i ky Y) on the doubled grid; the nodes are its even points, so the
+       DFT below reads its factors (conjugated) from the same tables */
     for (p = -P; p <= P; p++)
         for (gx = 0; gx < 2 * nx; gx++) {
             double a = 2 * LCE__PI * (double)p * gx / (2.0 * nx);
@@ -8532,6 +8502,40 @@ LCEDEF double lce_fem_surface_curvature_smooth(const lce_fem_t *fem, double lmin
             double a = 2 * LCE__PI * (double)q * gy / (2.0 * ny);
             ey[2 * ((long)(q + Q) * 2 * ny + gy)] = cos(a); ey[2 * ((long)(q + Q) * 2 * ny + gy) + 1] = sin(a);
         }
+    /* along x for every row: rowre/im[(c np + p + P) ny + j] */
+    for (c = 0; c < 3; c++)
+        for (p = -P; p <= P; p++)
+            for (j = 0; j < ny; j++) {
+                const double *e = ex + 2 * (long)(p + P) * 2 * nx;
+                double sr = 0, si = 0;
+                for (i = 0; i < nx; i++) {
+                    double v = fem->u[3 * (top + i + (long)nx * j) + c];
+                    sr += v * e[4 * i]; si -= v * e[4 * i + 1];
+                }
+                rowre[((long)c * np + p + P) * ny + j] = sr; rowim[((long)c * np + p + P) * ny + j] = si;
+            }
+    /* along y; modes with |k| >= kc are dropped, the others weighted by the window; a Nyquist
+       mode (p = nx/2, q = ny/2) appears at both signs, so it is halved */
+    for (c = 0; c < 3; c++)
+        for (p = -P; p <= P; p++)
+            for (q = -Q; q <= Q; q++) {
+                const double *e = ey + 2 * (long)(q + Q) * 2 * ny;
+                double sr = 0, si = 0, w = 1.0 / ((double)nx * ny), kr, hann;
+                long k = ((long)c * np + p + P) * nq + q + Q;
+                kr = (double)p * p / (Lx * Lx) + (plane ? 0 : (double)q * q / (Ly * Ly));
+                if (kr >= kc2) { cre[k] = cim[k] = 0; continue; }
+                /* Hann window cos^2(pi/2 |k|/kc): a sharp cut-off rings (Gibbs) where the
+                   displacement is steep, and the rings' curvature can exceed the surface's */
+                hann = cos(0.5 * LCE__PI * sqrt(kr / kc2));
+                w *= hann * hann;
+                for (j = 0; j < ny; j++) {
+                    double ca = e[4 * j], sa = -e[4 * j + 1], rr = rowre[((long)c * np + p + P) * ny + j], ri = rowim[((long)c * np + p + P) * ny + j];
+                    sr += rr * ca - ri * sa; si += rr * sa + ri * ca;
+                }
+                if (p != 0 && 2 * abs(p) == nx) w *= 0.5;
+                if (q != 0 && 2 * abs(q) == ny) w *= 0.5;
+                cre[k] = sr * w; cim[k] = si * w;
+            }
     for (gy = 0; gy < (plane ? 1 : 2 * ny); gy++)
         for (gx = 0; gx < 2 * nx; gx++) {
             double rX[3], rY[3], rXX[3], rXY[3], rYY[3], kap;
