@@ -5,7 +5,8 @@
    of scenes/default.scene. Prints: problem, solver, force evaluations, wall time, residual, E/V,
    ratios of evaluations and time to damped dynamics. Usage: bench_static [abcd] [solver ids]
    (ids: -1 damped, -2 fire, 0 lbfgs, 1 cg, 2 fire2, 3 newton; env MEM, PRE, MAXSTEP, DTMAX set the
-   static options, MON=n prints the residual every n iterations). Default: a, b, a3. */
+   static options, DAMP and DTF the damping gamma and step factor c of damped dynamics and FIRE,
+   MON=n prints the residual every n iterations). Default: a, b, a3. */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "lce.h"
@@ -44,6 +45,8 @@ static run_t solve(lce_fem_t *fem, const lce_material_t *m, int solver, double f
     lce_fem_solver_reset(fem);
     if (solver < 0) {
         so.method = solver == -1 ? LCE_FEM_DAMPED : LCE_FEM_FIRE;
+        if (getenv("DAMP")) so.damping = atof(getenv("DAMP"));      /* gamma of damped dynamics */
+        if (getenv("DTF")) so.dt_factor = atof(getenv("DTF"));      /* c of the explicit step */
         R.r = lce_fem_relax(fem, m, &so, &st);
         R.evals = st.steps + 1;
     } else {
