@@ -292,6 +292,69 @@ int main(void)
         CHECK_NEAR(P[5], 2.5 * Ps[5], 1e-13, 1e-14);
         CHECK_NEAR(lce_v3_norm(n), 1, 0, 1e-12);
     }
+    /* 5c2. lce_law_pk1's one-pass wrapper of the smooth law against the wrapper written out:
+       Fb = J^-1/3 F, Wb, Pb = lce_tab_smooth_eval at Fb (mixed with mu/2 |Fb|^2 for f < 1),
+       W = Wb + B/2 (J-1)^2, P = J^-1/3 (Pb - (Pb:Fb)/3 Fb^-T) + B (J-1) cof F: agreement to
+       round-off (1e-12 relative) for f = 1, 0.5, 0, mu = 2.5, J from 0.5 to 2, near I, and
+       out of range under each policy (counted once per evaluation) */
+    {
+        double fs[3] = {1.0, 0.5, 0.0}, worst = 0, Js[4] = {0.5, 0.97, 1.0 + 1e-9, 2.0};
+        int q, jq, cnt_ok = 1, pol;
+        lce_rng_seed(&rng, 19);
+        for (q = 0; q < 3; q++)
+            for (jq = 0; jq < 4; jq++)
+                for (k = 0; k < 20; k++) {
+                    lce_material_t m = lce_material_default(LCE_LAW_R2);
+                    double F[9], Fb[9], W, P[9], Wb, Pb[9], Wn, Wr, Pr[9], cof[9], c, J, pf, sc, e;
+                    m.mu = 2.5; m.bulk = 30; m.f = fs[q];
+                    m.n0[0] = 0.6; m.n0[1] = 0.8; m.n0[2] = 0;
+                    CHECK(lce_tab_smooth_material(&m, s, NULL) == LCE_OK);
+                    if (k < 2) lce_inv_test_deformation(Fb, lce_inv_l1_from_t(0.3, k ? 1.0 + 1e-7 : 3.5), k ? 1.0 + 1e-7 : 3.5, 0.4, 0.2);
+                    else random_iso(Fb, &rng, 3.5);
+                    c = cbrt(Js[jq]);
+                    for (i = 0; i < 9; i++) F[i] = c * Fb[i];
+                    J = lce_m3_det(F);
+                    c = cbrt(J);
+                    for (i = 0; i < 9; i++) Fb[i] = F[i] / c;
+                    CHECK(lce_law_pk1(&m, F, &W, P, NULL) == LCE_OK);
+                    {
+                        double n0[3] = {0.6, 0.8, 0};
+                        lce_tab_smooth_eval(s, n0, Fb, &Wb, Pb);
+                    }
+                    Wn = 0.5 * m.mu * lce_m3_ddot(Fb, Fb);
+                    Wb = m.f * 2.5 * Wb + (1 - m.f) * Wn;
+                    for (i = 0; i < 9; i++) Pb[i] = m.f * 2.5 * Pb[i] + (1 - m.f) * m.mu * Fb[i];
+                    Wr = Wb + 0.5 * m.bulk * (J - 1) * (J - 1);
+                    lce_m3_cof(cof, F);
+                    pf = lce_m3_ddot(Pb, Fb) / 3;
+                    for (i = 0; i < 9; i++) Pr[i] = Pb[i] / c + (m.bulk * (J - 1) - pf / (c * c * c)) * cof[i];
+                    sc = lce_m3_norm(Pr) + 1;
+                    e = fabs(W - Wr) / fabs(Wr);
+                    for (i = 0; i < 9; i++) if (fabs(P[i] - Pr[i]) / sc > e) e = fabs(P[i] - Pr[i]) / sc;
+                    if (e > worst) worst = e;
+                }
+        printf("one-pass wrapper of the smooth law against the wrapper written out: worst relative %.2e\n", worst);
+        CHECK_MSG(worst < 1e-12, "worst %g", worst);
+        /* out of range: the clamp policy in the one pass, NI and exact handed over; one count each */
+        for (pol = 0; pol < 2; pol++) {
+            lce_material_t m = lce_material_default(LCE_LAW_R2);
+            double F[9], W, P[9], Fb[9], c = cbrt(1.01), Wni, x0[3] = {1, 0, 0};
+            m.bulk = 30;
+            lce_tab_smooth_set_oor(s, pol ? LCE_TAB_OOR_NI : LCE_TAB_OOR_CLAMP, NULL);
+            CHECK(lce_tab_smooth_material(&m, s, NULL) == LCE_OK);
+            lce_inv_test_deformation(Fb, lce_inv_l1_from_t(0.5, 4.3), 4.3, 0.2, 0.2);
+            for (i = 0; i < 9; i++) F[i] = c * Fb[i];
+            lce_tab_smooth_reset_out_of_range(s);
+            CHECK(lce_law_pk1(&m, F, &W, P, NULL) == LCE_OK && W - W == 0);
+            cnt_ok = cnt_ok && lce_tab_smooth_out_of_range(s) == 1;
+            Wni = lce_ni_eval(1, 2, 0.05, x0, Fb, NULL, NULL) + 0.5 * m.bulk * (lce_m3_det(F) - 1) * (lce_m3_det(F) - 1);
+            if (pol) CHECK_NEAR(W, Wni, 1e-13, 0);
+            else CHECK(fabs(W - Wni) > 1e-6);  /* the continuation, not W_NI */
+        }
+        CHECK_MSG(cnt_ok, "out-of-range count");
+        lce_tab_smooth_set_oor(s, LCE_TAB_OOR_CLAMP, NULL);
+        lce_tab_smooth_reset_out_of_range(s);
+    }
     /* 5d. the FEM with the smooth law: forces are minus the gradient of the FEM energy
        (directional derivative by central differences, h = 1e-6: agreement to 1e-6 relative) */
     {
