@@ -93,7 +93,7 @@ static const cell_opt cell_opts[] = {
     {"--prefix", "P", "out/cell", "prefix of every file written (scenes, runs, landscape, rows)"},
     {"--fem", "PATH", "bin/lce-fem", "the lce-fem program each job runs (as PATH [-r] SCENE)"},
     {"--step", "D", "0.1", "window step in units of the thickness t, in (0, 1]"},
-    {"--step-nodes", "N", "0", "step of N base spacings, estimate rounded to whole spacings: every cell keeps the base spacing exactly (0: --step), 0..64"},
+    {"--step-nodes", "N", "0", "step of N base spacings, estimate rounded to whole spacings: every cell keeps the base spacing exactly, the optimum and onset cells their refined spacing (periods rounded to whole spacings; 0: --step), 0..64"},
     {"--fine", "F", "1.5", "the optimum cell's nodes per length relative to the base scene, in [1, 4]"},
     {"--fine2", "F", "0", "a second mesh of the optimum cell for the convergence tolerance (0 = none), in [1, 4]"},
     {"-j", "N", "1", "jobs run at the same time by --run, 1..64"},
@@ -649,6 +649,10 @@ static void cell_job_make(cell_job *J, const cell_state *S, const char *name, do
     J->Lx = Lx; J->Ly = Ly;
     J->nx = cell_nodes(Lx, B->hx / refine);
     J->ny = cell_nodes(Ly, B->hy / refine);
+    /* --step-nodes: every cell, the optimum and onset cells too, has the (refined) base spacing
+       exactly: its period is rounded to whole spacings (energies of cells with other spacings
+       differ by more than the window's cells do) */
+    if (S->P->step_nodes > 0) { J->Lx = J->nx * (B->hx / refine); J->Ly = J->ny * (B->hy / refine); }
     J->nz = refine == 1 ? B->sc.n[2] : (int)floor((B->sc.n[2] - 1) * refine + 0.5) + 1;
     snprintf(J->out, sizeof J->out, "%.900s_%.64s", S->P->prefix, name);
     snprintf(J->scene, sizeof J->scene, "%.999s.scene", J->out);

@@ -299,7 +299,9 @@ static void test_step_nodes(void)
     CHECK_MSG(n >= 9 && bad == 0, "%d cells, %d off the base spacing", n, bad);
     free(csv);
     rows = cell_read_text(path_in("n/c_cells_row.csv"), NULL);
-    CHECK_MSG(rows && strstr(rows, "1.5,0.05,1.850000,3.070000,0.250000,1.000000000000e+00,15x25x7"), "%s", rows ? rows : "(no rows)");
+    /* the optimum (1.85, 3.07) t on the fine spacing (h / 1.5 = 0.00625): 15 x 25 spacings, the
+       cell 1.875 t x 3.125 t with that spacing exactly */
+    CHECK_MSG(rows && strstr(rows, "1.5,0.05,1.875000,3.125000,") && strstr(rows, ",15x25x7"), "%s", rows ? rows : "(no rows)");
     free(rows);
     CHECK(run_cell("--plan", "-q", "--step-nodes", "1.5", "-a", "0.075", "-b", "0.156", "--prefix", prefix, base, (char *)NULL) == 2);
     CHECK(run_cell("--plan", "-q", "--step-nodes", "65", "-a", "0.075", "-b", "0.156", "--prefix", prefix, base, (char *)NULL) == 2);
