@@ -642,7 +642,8 @@ LCEDEF void lce_tab_smooth_coords(const lce_tab_smooth_t *s, const double n0[3],
 /* ======================================================================================
    8. FINITE ELEMENTS (SI "Finite element minimization")
    A periodic slab of constant-strain tetrahedra, clamped below, free (or clamped) above:
-   mesh, energy and forces, damped dynamics and FIRE, surface analysis, VTK and checkpoints.
+   mesh, energy and forces, self-contact of the free surface, damped dynamics and FIRE, surface
+   analysis, VTK and checkpoints.
    Mesh layout, kernels, volumetric term, time step and solvers: implementation section 8.
    ====================================================================================== */
 
@@ -663,6 +664,9 @@ typedef struct lce_fem_mesh_options {
     double vol_element; /* nodal mode: fraction beta of the bulk term evaluated per element, the rest
                            on nodal volumes, in [0, 1]; default 0 (the paper's). Suppresses the
                            element-volume modes nodal averaging leaves free (section 8.2) */
+    double contact;     /* self-contact of the free top surface: penalty factor kappa >= 0 of
+                           k = kappa (B + 4 mu_eff/3) hx hy / hz; 0 = none (default, the paper's);
+                           0.5 keeps the explicit step stable (section 8.2b) */
 } lce_fem_mesh_options_t;
 
 typedef struct lce_fem_failure {
@@ -678,6 +682,9 @@ typedef struct lce_fem {
     double L[3], h[3];       /* slab size, node spacing */
     int clamp_top, split, volumetric;
     double vol_element;      /* beta of lce_fem_mesh_options_t */
+    double contact;          /* kappa of lce_fem_mesh_options_t (0: no self-contact) */
+    long ncontact;           /* top nodes in contact at the last force evaluation */
+    double contact_depth;    /* their largest penetration there [length] */
     long nnodes, ncells, ntets;
     double Fbar[9];          /* macroscopic deformation, x = Fbar X + u; default I */
     double *u, *v, *f;       /* 3 nnodes each: displacement, velocity, last force */
@@ -698,11 +705,12 @@ typedef struct lce_fem {
     long *row_bad;
     double *row_badJ;
     int *row_badr;
+    double *cbuf; int *cibuf; long ncbuf, ncibuf; /* self-contact scratch (section 8.2b) */
 } lce_fem_t;
 
 LCEDEF lce_fem_mesh_options_t lce_fem_mesh_options_default(void);
 /* lce_fem_create: allocate the mesh, u = v = 0, Fbar = I. LCE_ERR_ARGS for sizes <= 0, nx or
-   ny < 1, nz < 2, vol_element outside [0, 1]; LCE_ERR_NOMEM. */
+   ny < 1, nz < 2, vol_element outside [0, 1], contact < 0; LCE_ERR_NOMEM. */
 LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_options_t *opts);
 LCEDEF void lce_fem_free(lce_fem_t *fem);
 LCEDEF long lce_fem_node(const lce_fem_t *fem, int i, int j, int k);  /* indices wrap in i, j */
@@ -5909,6 +5917,7 @@ LCEDEF lce_fem_mesh_options_t lce_fem_mesh_options_default(void)
     o.split = LCE_FEM_SPLIT_MIRRORED;
     o.volumetric = LCE_FEM_VOL_NODAL;
     o.vol_element = 0;
+    o.contact = 0;
     return o;
 }
 
@@ -5966,6 +5975,7 @@ LCEDEF void lce_fem_free(lce_fem_t *fem)
     LCE_FREE(fem->u); LCE_FREE(fem->v); LCE_FREE(fem->f); LCE_FREE(fem->mass); LCE_FREE(fem->Jn);
     LCE_FREE(fem->rows); LCE_FREE(fem->row_E); LCE_FREE(fem->row_bad);
     LCE_FREE(fem->row_badJ); LCE_FREE(fem->row_badr);
+    LCE_FREE(fem->cbuf); LCE_FREE(fem->cibuf);
     if (fem->static_state) { lce_fem_static_free(fem->static_state); LCE_FREE(fem->static_state); }
     memset(fem, 0, sizeof *fem);
 }
@@ -5979,6 +5989,7 @@ LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_options_t *o
     for (a = 0; a < 3; a++) if (!(o->L[a] > 0) || !(o->L[a] < 1e300)) return LCE_ERR_ARGS;
     if (o->n[0] < 1 || o->n[1] < 1 || o->n[2] < 2) return LCE_ERR_ARGS;
     if (!(o->vol_element >= 0 && o->vol_element <= 1)) return LCE_ERR_ARGS;
+    if (!(o->contact >= 0 && o->contact <= 1e6)) return LCE_ERR_ARGS;
     if ((double)o->n[0] * o->n[1] * o->n[2] > 2e8) return LCE_ERR_ARGS;
     fem->nx = o->n[0]; fem->ny = o->n[1]; fem->nz = o->n[2];
     for (a = 0; a < 3; a++) fem->L[a] = o->L[a];
@@ -5987,6 +5998,7 @@ LCEDEF lce_result lce_fem_create(lce_fem_t *fem, const lce_fem_mesh_options_t *o
     fem->split = o->split == LCE_FEM_SPLIT_KUHN ? LCE_FEM_SPLIT_KUHN : LCE_FEM_SPLIT_MIRRORED;
     fem->volumetric = o->volumetric == LCE_FEM_VOL_ELEMENT ? LCE_FEM_VOL_ELEMENT : LCE_FEM_VOL_NODAL;
     fem->vol_element = o->vol_element;
+    fem->contact = o->clamp_top ? 0 : o->contact;
     fem->nnodes = (long)fem->nx * fem->ny * fem->nz;
     fem->ncells = (long)fem->nx * fem->ny * (fem->nz - 1);
     fem->ntets = 6 * fem->ncells;
@@ -6821,6 +6833,248 @@ static void lce__fem_row_vol(const lce_fem_t *fem, const double *u, double *Vn, 
     }
 }
 
+/* ---- 8.2b self-contact of the free surface -------------------------------------------------
+   WHY. Past the Biot point the free surface folds into a crease, and nothing in the energy keeps
+     the two sides of the fold apart: on 60 x 1 x 61 nodes at lambda_s = 2.42 they pass through
+     each other by ~6 h (docs/VALIDATION.md), which lowers the energy more the finer the mesh.
+   WHAT. E_c = k/2 sum_a |p_a - q_a|^2 over the top nodes a behind the surface: q_a the closest
+     point (face, edge or vertex) of the top triangles that touch neither a nor its neighbours,
+     within d_max = min(hx, hy, hz) of p_a, and "behind" when p_a - q_a points against the normal
+     of the triangle attaining q_a (the sum of their normals when several do: an edge or a
+     vertex). The distance to the closest point is continuous as q moves across edges, so the
+     energy is continuous (a face-only projection left jumps that drove damped dynamics into a
+     limit cycle); dE/dp_a = k (p_a - q), dE/dx_i = -w_i k (p_a - q) for the triangle's vertices
+     with q = sum w_i x_i (q is a minimiser: its own variation drops out). Leaving out the
+     neighbours' triangles keeps a flat surface free of contacts (the nearest others are 2 h
+     away); a fold's sides still meet at its tip. k = kappa (B + 4 mu_eff/3) hx hy / hz: kappa
+     times a top node's share of its elements' stiffness, so kappa = 0.5 leaves the explicit step
+     stable, and a contact pressure p penetrates ~ (p/B) h / kappa. Deeper penetrations than
+     d_max are not seen (a start already interpenetrated stays so).
+   HOW. Deformed top positions p = Fbar X + u; periodic images by the lattice vectors Fbar (Lx, 0, 0)
+     and Fbar (0, Ly, 0). The top triangles are the tets' faces: the top face of cuboid (i, j)
+     split along the diagonal of its start corner's frame (local corners 4-7). They are binned by
+     their bounding boxes (+ d_max) in lattice coordinates on a grid of about two cells; each node
+     tests the triangles of its bin, the image nearest to it. Serial, in node order:
+     deterministic and thread-count independent; O(nx ny) work and memory. */
+/* barycentric weights w of the point of triangle (a, b, c) closest to p (face, edge or vertex;
+   Ericson, Real-Time Collision Detection, 5.1.5) */
+static void lce__tri_closest(const double p[3], const double a[3], const double b[3], const double c[3], double w[3])
+{
+    double ab[3], ac[3], ap[3], bp[3], cp[3], d1, d2, d3, d4, d5, d6, va, vb, vc, den, v, t;
+    int q;
+    for (q = 0; q < 3; q++) { ab[q] = b[q] - a[q]; ac[q] = c[q] - a[q]; ap[q] = p[q] - a[q]; bp[q] = p[q] - b[q]; cp[q] = p[q] - c[q]; }
+    d1 = lce_v3_dot(ab, ap); d2 = lce_v3_dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) { w[0] = 1; w[1] = w[2] = 0; return; }
+    d3 = lce_v3_dot(ab, bp); d4 = lce_v3_dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) { w[1] = 1; w[0] = w[2] = 0; return; }
+    vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) { v = d1 / (d1 - d3); w[0] = 1 - v; w[1] = v; w[2] = 0; return; }
+    d5 = lce_v3_dot(ab, cp); d6 = lce_v3_dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) { w[2] = 1; w[0] = w[1] = 0; return; }
+    vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) { t = d2 / (d2 - d6); w[0] = 1 - t; w[2] = t; w[1] = 0; return; }
+    va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) { t = (d4 - d3) / ((d4 - d3) + (d5 - d6)); w[1] = 1 - t; w[2] = t; w[0] = 0; return; }
+    den = 1 / (va + vb + vc);
+    w[1] = vb * den; w[2] = vc * den; w[0] = 1 - w[1] - w[2];
+}
+
+static double lce__fem_mu_eff(const lce_material_t *m);
+static double lce__fem_contact_k(const lce_fem_t *fem, const lce_material_t *m)
+{
+    return fem->contact * (m->bulk + 4.0 * lce__fem_mu_eff(m) / 3.0) * fem->h[0] * fem->h[1] / fem->h[2];
+}
+
+/* lattice coordinates (fractions of the periods) of an xy point: A = [a1 a2] (xy parts) */
+static void lce__fem_lat(const double iA[4], const double p[3], double st[2])
+{
+    st[0] = iA[0] * p[0] + iA[1] * p[1];
+    st[1] = iA[2] * p[0] + iA[3] * p[1];
+}
+
+static lce_result lce__fem_contact(lce_fem_t *fem, const lce_material_t *m, const double *u, double *f, double *E)
+{
+    const int nx = fem->nx, ny = fem->ny, top = fem->nz - 1;
+    const long nt = (long)nx * ny, ntri = 2 * nt, base = nt * top;
+    const double k = lce__fem_contact_k(fem, m);
+    const double dmax = fem->h[2] < fem->h[0] ? (fem->h[2] < fem->h[1] ? fem->h[2] : fem->h[1]) : (fem->h[0] < fem->h[1] ? fem->h[0] : fem->h[1]);
+    double a1[3], a2[3], iA[4], det, Ec = 0, depth = 0;
+    double *P;
+    int *tv, *cnt, *start, *item, nbx = nx / 2 > 1 ? nx / 2 : 1, nby = ny / 2 > 1 ? ny / 2 : 1, q;
+    long a, t, nitem = 0, nc = 0, need_d, need_i;
+    for (q = 0; q < 3; q++) { a1[q] = fem->Fbar[3 * q] * fem->L[0]; a2[q] = fem->Fbar[3 * q + 1] * fem->L[1]; }
+    det = a1[0] * a2[1] - a1[1] * a2[0];
+    if (!(fabs(det) > 0)) return LCE_ERR_ARGS;
+    iA[0] = a2[1] / det; iA[1] = -a2[0] / det; iA[2] = -a1[1] / det; iA[3] = a1[0] / det;
+    /* scratch: positions 3 nt; per triangle 3 x (node, image bits: 1 +a1, 2 +a2), bin counts and
+       starts, items */
+    need_d = 3 * nt;
+    need_i = 6 * ntri + 2 * ((long)nbx * nby + 1);
+    if (fem->ncbuf < need_d) {
+        LCE_FREE(fem->cbuf); fem->ncbuf = 0;
+        if (!(fem->cbuf = (double *)LCE_MALLOC((size_t)need_d * sizeof(double)))) return LCE_ERR_NOMEM;
+        fem->ncbuf = need_d;
+    }
+    P = fem->cbuf;
+    for (a = 0; a < nt; a++) {
+        double X[3];
+        lce_fem_node_ref(fem, base + a, X);
+        for (q = 0; q < 3; q++)
+            P[3 * a + q] = fem->Fbar[3 * q] * X[0] + fem->Fbar[3 * q + 1] * X[1] + fem->Fbar[3 * q + 2] * X[2] + u[3 * (base + a) + q];
+    }
+    /* triangles, counter-clockwise from +z in the reference, and their boxes in bins */
+    {
+        long ni;
+        int pass;
+        for (pass = 0; pass < 2; pass++) {
+            if (pass == 1) {
+                long acc = 0, b;
+                need_i = 6 * ntri + 2 * ((long)nbx * nby + 1) + nitem;
+                if (fem->ncibuf < need_i) {
+                    int *nb = (int *)LCE_MALLOC((size_t)need_i * sizeof(int));
+                    if (!nb) return LCE_ERR_NOMEM;
+                    if (fem->cibuf) memcpy(nb, fem->cibuf, (size_t)(6 * ntri + (long)nbx * nby + 1) * sizeof(int));
+                    LCE_FREE(fem->cibuf); fem->cibuf = nb; fem->ncibuf = need_i;
+                }
+                tv = fem->cibuf; cnt = tv + 6 * ntri; start = cnt + (long)nbx * nby + 1; item = start + (long)nbx * nby + 1;
+                for (b = 0; b < (long)nbx * nby; b++) { start[b] = (int)acc; acc += cnt[b]; cnt[b] = 0; }
+                start[(long)nbx * nby] = (int)acc;
+            } else {
+                if (fem->ncibuf < need_i) {
+                    LCE_FREE(fem->cibuf); fem->ncibuf = 0;
+                    if (!(fem->cibuf = (int *)LCE_MALLOC((size_t)need_i * sizeof(int)))) return LCE_ERR_NOMEM;
+                    fem->ncibuf = need_i;
+                }
+                tv = fem->cibuf; cnt = tv + 6 * ntri; start = item = NULL;
+                memset(cnt, 0, (size_t)((long)nbx * nby + 1) * sizeof(int));
+            }
+            ni = 0;
+            for (t = 0; t < ntri; t++) {
+                const int i = (int)((t / 2) % nx), j = (int)((t / 2) / nx), s0 = lce__fem_start(fem, i, j);
+                int c[3], v, bx0, bx1, by0, by1, bx, by;
+                double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+                if (pass == 0) {
+                    /* the tets' top faces {4,5,7} and {4,6,7} of the start corner's frame (xy bits) */
+                    double r0[2], r1[2], r2[2], cz;
+                    c[0] = s0; c[1] = (t & 1) ? (2 ^ s0) : (1 ^ s0); c[2] = 3 ^ s0;
+                    r0[0] = c[0] & 1; r0[1] = (c[0] >> 1) & 1; r1[0] = c[1] & 1; r1[1] = (c[1] >> 1) & 1;
+                    r2[0] = c[2] & 1; r2[1] = (c[2] >> 1) & 1;
+                    cz = (r1[0] - r0[0]) * (r2[1] - r0[1]) - (r1[1] - r0[1]) * (r2[0] - r0[0]);
+                    if (cz < 0) { int x = c[1]; c[1] = c[2]; c[2] = x; }
+                    for (v = 0; v < 3; v++) {
+                        int di = c[v] & 1, dj = (c[v] >> 1) & 1;
+                        tv[6 * t + 2 * v] = (int)((i + di) % nx + (long)nx * ((j + dj) % ny));
+                        tv[6 * t + 2 * v + 1] = (i + di >= nx ? 1 : 0) | (j + dj >= ny ? 2 : 0);
+                    }
+                }
+                for (v = 0; v < 3; v++) {
+                    const int nd = tv[6 * t + 2 * v], im = tv[6 * t + 2 * v + 1];
+                    double pv[3], st[2];
+                    for (q = 0; q < 3; q++) pv[q] = P[3 * nd + q] + ((im & 1) ? a1[q] : 0) + ((im & 2) ? a2[q] : 0);
+                    lce__fem_lat(iA, pv, st);
+                    for (q = 0; q < 2; q++) { if (st[q] < lo[q]) lo[q] = st[q]; if (st[q] > hi[q]) hi[q] = st[q]; }
+                }
+                /* margin dmax in lattice units (bounded by the inverse's row norms) */
+                {
+                    double ms = dmax * (fabs(iA[0]) + fabs(iA[1])), mt = dmax * (fabs(iA[2]) + fabs(iA[3]));
+                    lo[0] -= ms; hi[0] += ms; lo[1] -= mt; hi[1] += mt;
+                }
+                bx0 = (int)floor(lo[0] * nbx); bx1 = (int)floor(hi[0] * nbx);
+                by0 = (int)floor(lo[1] * nby); by1 = (int)floor(hi[1] * nby);
+                if (bx1 - bx0 >= nbx) { bx0 = 0; bx1 = nbx - 1; }
+                if (by1 - by0 >= nby) { by0 = 0; by1 = nby - 1; }
+                for (by = by0; by <= by1; by++)
+                    for (bx = bx0; bx <= bx1; bx++) {
+                        int wx = ((bx % nbx) + nbx) % nbx, wy = ((by % nby) + nby) % nby;
+                        long b = wx + (long)nbx * wy;
+                        if (pass == 1) item[start[b] + cnt[b]] = (int)t;
+                        cnt[b]++;
+                        ni++;
+                    }
+            }
+            nitem = ni;
+        }
+    }
+    /* nodes against the triangles of their bin: the closest point q of the nearby surface
+       (face, edge or vertex of the nearest triangle; the distance is continuous as q moves from
+       one triangle to the next), penetrating when p_a - q points against the summed normals of
+       the triangles that attain it (a pseudo-normal: on an edge or vertex several do) */
+    for (a = 0; a < nt; a++) {
+        const double *pa = P + 3 * a;
+        double st[2], dbest = 1e300, d2, sgn = 0, bq[3] = {0, 0, 0}, bw[3] = {0, 0, 0};
+        long b, it, bt = -1;
+        const int ia = (int)(a % nx), ja = (int)(a / nx);
+        int wx, wy;
+        lce__fem_lat(iA, pa, st);
+        wx = (int)floor(st[0] * nbx); wy = (int)floor(st[1] * nby);
+        wx = ((wx % nbx) + nbx) % nbx; wy = ((wy % nby) + nby) % nby;
+        b = wx + (long)nbx * wy;
+        for (it = start[b]; it < start[b + 1]; it++) {
+            const long tt = item[it];
+            double pv[3][3], cst[2], e1[3], e2[3], N[3], A2, w[3], qp[3], dq[3], dd;
+            int v, mi, mj;
+            /* not the triangles touching a's neighbours (on a flat surface the nearest others are
+               2 h away, beyond dmax): a fold's sides meet at most at its tip */
+            for (v = 0; v < 3; v++) {
+                const int nd = tv[6 * tt + 2 * v];
+                int di = (nd % nx - ia) % nx, dj = (nd / nx - ja) % ny;
+                if (di > nx / 2) di -= nx;
+                if (di < -(nx / 2)) di += nx;
+                if (dj > ny / 2) dj -= ny;
+                if (dj < -(ny / 2)) dj += ny;
+                if (di >= -1 && di <= 1 && dj >= -1 && dj <= 1) break;
+            }
+            if (v < 3) continue;
+            for (v = 0; v < 3; v++) {
+                const int nd = tv[6 * tt + 2 * v], im = tv[6 * tt + 2 * v + 1];
+                for (q = 0; q < 3; q++) pv[v][q] = P[3 * nd + q] + ((im & 1) ? a1[q] : 0) + ((im & 2) ? a2[q] : 0);
+            }
+            /* the image of the triangle nearest to a */
+            {
+                double c[3], sh[3];
+                for (q = 0; q < 3; q++) c[q] = (pv[0][q] + pv[1][q] + pv[2][q]) / 3 - pa[q];
+                lce__fem_lat(iA, c, cst);
+                mi = (int)floor(cst[0] + 0.5); mj = (int)floor(cst[1] + 0.5);
+                for (q = 0; q < 3; q++) sh[q] = mi * a1[q] + mj * a2[q];
+                for (v = 0; v < 3; v++) for (q = 0; q < 3; q++) pv[v][q] -= sh[q];
+            }
+            for (q = 0; q < 3; q++) { e1[q] = pv[1][q] - pv[0][q]; e2[q] = pv[2][q] - pv[0][q]; }
+            lce_v3_cross(N, e1, e2);
+            A2 = lce_v3_norm(N);
+            if (!(A2 > 0)) continue;
+            lce__tri_closest(pa, pv[0], pv[1], pv[2], w);
+            for (q = 0; q < 3; q++) { qp[q] = w[0] * pv[0][q] + w[1] * pv[1][q] + w[2] * pv[2][q]; dq[q] = pa[q] - qp[q]; }
+            dd = lce_v3_dot(dq, dq);
+            if (dd > dmax * dmax) continue;
+            if (bt >= 0 && dd > dbest * (1 + 1e-9) + 1e-300) continue;
+            if (bt >= 0 && dd >= dbest * (1 - 1e-9)) {  /* a tie: the same point of the surface */
+                sgn += lce_v3_dot(dq, N) / A2;
+                continue;
+            }
+            bt = tt; dbest = dd; sgn = lce_v3_dot(dq, N) / A2;
+            for (q = 0; q < 3; q++) { bq[q] = dq[q]; bw[q] = w[q]; }
+        }
+        if (bt < 0 || !(sgn < 0)) continue;
+        d2 = dbest;
+        nc++;
+        if (sqrt(d2) > depth) depth = sqrt(d2);
+        Ec += 0.5 * k * d2;
+        if (f) {
+            /* E = k/2 |p_a - q|^2, q = sum w_i x_i the closest point: dE/dp_a = k (p_a - q),
+               dE/dx_i = -w_i k (p_a - q) (q is a minimiser: its own variation drops out) */
+            int v;
+            for (q = 0; q < 3; q++) {
+                f[3 * (base + a) + q] -= k * bq[q];
+                for (v = 0; v < 3; v++) f[3 * (base + tv[6 * bt + 2 * v]) + q] += k * bw[v] * bq[q];
+            }
+        }
+    }
+    fem->ncontact = nc;
+    fem->contact_depth = depth;
+    *E += Ec;
+    return LCE_OK;
+}
+
 /* lce_fem_forces: total energy E = sum V0 W(F) at displacement u (3 nnodes) and, if f is not
    NULL, the forces f = -dE/du (zero on clamped nodes). f == NULL evaluates energies only.
    Returns LCE_OK, or LCE_ERR_INVERTED / LCE_ERR_NAN with fem->fail naming the element, or an
@@ -6878,6 +7132,10 @@ LCEDEF lce_result lce_fem_forces(lce_fem_t *fem, const lce_material_t *m, const 
         if (fem->row_bad[r] >= 0 && (best < 0 || fem->row_bad[r] < best)) {
             best = fem->row_bad[r]; bJ = fem->row_badJ[r]; rb = fem->row_badr[r];
         }
+    }
+    if (fem->contact > 0 && best < 0) {
+        lce_result rc = lce__fem_contact(fem, m, u, f, &Et);
+        if (rc != LCE_OK) return rc;
     }
     if (f) {
         nxy = (long)fem->nx * fem->ny;

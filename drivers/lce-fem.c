@@ -410,6 +410,9 @@ static void summary_write(run *R, FILE *u, int full, const lce_fem_pattern_t *pa
         if (jr[3] >= jr[2] && R->fem.vol_element > 0) fprintf(u, ", element fraction %g", R->fem.vol_element);
         fprintf(u, "%s\n", jr[3] >= jr[2] ? ")" : "");
     }
+    if (R->fem.contact > 0)
+        fprintf(u, "self-contact: %ld top nodes in contact, deepest penetration %.4f hz (penalty factor %g)\n",
+                R->fem.ncontact, R->fem.contact_depth / R->fem.h[2], R->fem.contact);
     {
         int ij[2];
         double k = lce_fem_surface_curvature(&R->fem, ij);
@@ -624,9 +627,12 @@ static int run_stages(run *R, int mid)
             }
             /* auto: the static solver reaches a flat equilibrium in tens of times fewer force
                evaluations than damped dynamics, but not a creased one (its preconditioner is the
-               homogeneous slab's), where damped dynamics is as good (make bench: bench_static) */
+               homogeneous slab's), where damped dynamics is as good (make bench: bench_static).
+               With self-contact the static solver throughout: damped dynamics chatters on the
+               contacts of a fold (residual stuck near 1e-2 on 60 x 1 x 61, docs/VALIDATION.md) */
             R->method = R->sc.solver != SOLVER_AUTO ? R->sc.solver
-                        : amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold ? LCE_FEM_STATIC : LCE_FEM_DAMPED;
+                        : (amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold || R->fem.contact > 0) ? LCE_FEM_STATIC
+                                                                                                    : LCE_FEM_DAMPED;
         }
         /* the stage's step budget counts from its start: a resumed stage keeps what is left */
         R->solve.method = (lce_fem_method)R->method;

@@ -24,7 +24,7 @@ typedef struct scene {
     double L[3];
     int n[3];
     int top, split, volumetric;
-    double vol_element;
+    double vol_element, contact;
     int law;
     double mu, bulk, lambda_s, alpha, f, n0[3];
     char table[PATH_MAX_SCENE];
@@ -105,6 +105,7 @@ static const key_t keys[] = {
     K("split", split, T_ENUM, "mirrored", NULL, 0, 0, 0, ch_split, "tet split: mirrored (alternating Kuhn, no +-theta bias) or kuhn (biased)"),
     K("volumetric", volumetric, T_ENUM, "nodal", NULL, 0, 0, 0, ch_vol, "bulk term on nodal-averaged J (no locking) or per element (locks)"),
     K("vol_element", vol_element, T_DBL, "0", NULL, 0, 1, 0, NULL, "nodal: fraction beta of B/2 (J-1)^2 per element (0.02 makes relaxed-law solves well posed)"),
+    K("contact", contact, T_DBL, "0", NULL, 0, 1000, 0, NULL, "self-contact of the free top surface: penalty factor kappa (0 = none; 0.5 keeps the step stable)"),
     K("law", law, T_ENUM, NULL, "(required)", 0, 0, 0, ch_law, "energy; r1, r2 are relaxed W_NI from a table (lce-relax)"),
     K("mu", mu, T_DBL, "1", NULL, LMIN, LMAX, 0, NULL, "shear modulus [stress]"),
     K("bulk", bulk, T_DBL, NULL, "100 mu", LMIN, LMAX, 0, NULL, "bulk modulus B of the wrapper W(F J^-1/3) + B/2 (J-1)^2 [stress]"),
@@ -119,7 +120,7 @@ static const key_t keys[] = {
     K("ramp_step", ramp_step, T_DBL, NULL, "|to - from|/10", 0, BIG, OPEN_LO, NULL, "increment between equilibrated stages"),
     K("unload", unload, T_BOOL, "0", NULL, 0, 1, 0, NULL, "1: after reaching ramp_to, ramp back to unload_to"),
     K("unload_to", unload_to, T_DBL, NULL, "ramp_from", 0, LS_MAX, 0, NULL, "last unloading value (with unload = 1)"),
-    K("solver", solver, T_ENUM, "auto", NULL, 0, 0, 0, ch_solver, "auto: static (L-BFGS on the energy) while the surface is flat, damped (the paper's) once patterned"),
+    K("solver", solver, T_ENUM, "auto", NULL, 0, 0, 0, ch_solver, "auto: static (L-BFGS on the energy) while the surface is flat, damped (the paper's) once patterned; static throughout with contact"),
     K("rho", rho, T_DBL, "1", NULL, LMIN, LMAX, 0, NULL, "density [mass/length^3] (sets the time scale only)"),
     K("dt_factor", dt_factor, T_DBL, "0.5", NULL, 0, 1, OPEN_LO, NULL, "c in dt = c h sqrt(rho/(B + 4 mu_eff/3))"),
     K("damping", damping, T_DBL, "auto", NULL, 0, BIG, 0, ch_auto, "gamma [1/time] of damped dynamics; auto = 2 omega_1 (critical, slowest mode)"),
@@ -360,6 +361,8 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
     if (!(s->etol > 0) && given(s, "etol_window")) SCENE_ERR(given(s, "etol_window"), "etol_window has no effect without etol > 0");
     if (s->solver == LCE_FEM_STATIC && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = static");
     if (s->solver == LCE_FEM_DAMPED && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = damped");
+    if (s->top && s->contact > 0)
+        SCENE_ERR(given(s, "contact"), "contact has no effect with top = clamped (no free surface)");
     if (s->volumetric == LCE_FEM_VOL_ELEMENT && s->vol_element > 0)
         SCENE_ERR(given(s, "vol_element"), "vol_element has no effect with volumetric = element (all of the bulk term is per element)");
     if (given(s, "wave")) { /* amplitude, then 1 to 4 integer pairs */
@@ -482,6 +485,7 @@ SCENE_MAYBE_UNUSED static lce_fem_mesh_options_t scene_mesh_options(const scene_
     for (a = 0; a < 3; a++) { o.L[a] = s->L[a]; o.n[a] = s->n[a]; }
     o.clamp_top = s->top; o.split = s->split; o.volumetric = s->volumetric;
     o.vol_element = s->vol_element;
+    o.contact = s->contact;
     return o;
 }
 /* the material of a parsed scene without its table (law, mu, bulk, lambda_s, alpha, f, n0) */

@@ -186,6 +186,8 @@ int main(void)
     scene(1, "s.scene:9: law nh-spont has no parameter alpha", "alpha = 0.1\n");
     scene(1, "s.scene:9: table is read only", "table = x.lcet\n");
     scene(1, "damping has no effect", "solver = fire\ndamping = 3\n");
+    scene(1, "s.scene:10: contact has no effect with top = clamped", "top = clamped\ncontact = 0.5\n");
+    scene(1, "s.scene:9: contact = '-1'", "contact = -1\n");
     scene(1, "give lambda_s or ramp_from", "lambda_s = 1.1\nramp = lambda_s\nramp_from = 1.2\nramp_to = 1.5\n");
     {
         const char *r2 = "Lx = 0.05\nLy = 0.05\nLz = 0.025\nnx = 3\nny = 3\nnz = 3\nlaw = r2\ntable = tiny.lcet\nprogress = 0\n";

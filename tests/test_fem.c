@@ -1,5 +1,6 @@
 /* Tests of section 8 (finite elements): mesh, forces, patch tests, symmetry, integrator,
-   checkpoints, the driver's resume, and a small neo-Hookean crease. Runs in ~30 s at -O2. */
+   checkpoints, the driver's resume, a small neo-Hookean crease and the self-contact of its fold.
+   Runs in ~30 s at -O2. */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "../lce.h"
@@ -771,6 +772,114 @@ static int read_summary(const char *path, char *buf, size_t n)
     fclose(fp);
     return 1;
 }
+/* ---- self-contact of the top surface (lce.h 8.2b) --------------------------------------- */
+/* central differences of the energy against the forces over the top two layers' dofs:
+   the worst |FD - f| relative to max |f| there */
+static double contact_fd(lce_fem_t *fem, const lce_material_t *m)
+{
+    const long n3 = 3 * fem->nnodes, d0 = 3 * lce_fem_node(fem, 0, 0, fem->nz - 2);
+    double *f = (double *)malloc(sizeof(double) * (size_t)n3), E, worst = 0, fm;
+    long d;
+    lce_fem_forces(fem, m, fem->u, f, &E);
+    fm = maxabs(f + d0, n3 - d0);
+    for (d = d0; d < n3; d++) {
+        double s = fem->u[d], Ep, Em, h = 1e-9;
+        fem->u[d] = s + h; lce_fem_forces(fem, m, fem->u, fem->f, &Ep);
+        fem->u[d] = s - h; lce_fem_forces(fem, m, fem->u, fem->f, &Em);
+        fem->u[d] = s;
+        if (fabs(-(Ep - Em) / (2 * h) - f[d]) > worst) worst = fabs(-(Ep - Em) / (2 * h) - f[d]);
+    }
+    lce_fem_forces(fem, m, fem->u, fem->f, &E);
+    free(f);
+    return worst / fm;
+}
+
+static void test_contact(void)
+{
+    /* a crease grown at lambda_s = 2.5 on 20 x 1 x 21 nodes (plane strain), static solver, with
+       and without contact (kappa 0.5), from the same noisy flat state */
+    lce_fem_mesh_options_t o = mesh(0.1, 0.005, 0.1, 20, 1, 21);
+    lce_fem_t A, C, T;
+    lce_material_t m = nhs(2.3);
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_rng_t rng;
+    double EA, EC, ls, e, *f1;
+    long n3, i;
+    int j, k, q;
+    so.method = LCE_FEM_STATIC; so.ftol = 1e-8; so.max_steps = 20000;
+    CHECK(lce_fem_create(&A, &o) == LCE_OK);
+    o.contact = 0.5;
+    CHECK(lce_fem_create(&C, &o) == LCE_OK);
+    lce_rng_seed(&rng, 1);
+    lce_fem_perturb(&A, 0.03 * A.h[2], &rng);
+    memcpy(C.u, A.u, 3 * A.nnodes * sizeof(double));
+    n3 = 3 * A.nnodes;
+    /* a flat state has no contact: the same energy and forces to the bit */
+    {
+        double E1, E2;
+        f1 = (double *)malloc(sizeof(double) * (size_t)n3);
+        lce_fem_forces(&A, &m, A.u, f1, &E1);
+        lce_fem_forces(&C, &m, C.u, C.f, &E2);
+        CHECK(E1 == E2 && C.ncontact == 0 && memcmp(f1, C.f, sizeof(double) * (size_t)n3) == 0);
+        free(f1);
+    }
+    for (ls = 2.3; ls < 2.55; ls += 0.1) {
+        m.lambda_s = ls;
+        lce_fem_solver_reset(&A); lce_fem_solver_reset(&C);
+        if (ls > 2.35) {
+            /* noise at each stage (as lce-fem's), the same for both: off the flat saddle */
+            lce_fem_t *pf[2] = {&A, &C};
+            int w;
+            for (w = 0; w < 2; w++) { lce_rng_seed(&rng, 10 + (int)(10 * ls)); lce_fem_perturb(pf[w], 0.03 * A.h[2], &rng); }
+        }
+        CHECK(lce_fem_relax(&A, &m, &so, NULL) == LCE_OK);
+        CHECK(lce_fem_relax(&C, &m, &so, NULL) == LCE_OK);
+    }
+    lce_fem_forces(&A, &m, A.u, A.f, &EA);
+    lce_fem_forces(&C, &m, C.u, C.f, &EC);
+    printf("contact: crease at 2.5, E/V %.9f without, %.9f with contact (%ld nodes, depth %.4f hz)\n",
+           EA / 5e-5, EC / 5e-5, C.ncontact, C.contact_depth / C.h[2]);
+    CHECK(C.ncontact > 0 && C.contact_depth < 0.05 * C.h[2]);
+    CHECK(EC > EA);  /* the fold's interpenetration lowered the energy */
+    /* the state grown without contact, seen with it: its fold has passed through itself */
+    CHECK(lce_fem_create(&T, &o) == LCE_OK);
+    memcpy(T.u, A.u, sizeof(double) * (size_t)n3);
+    lce_fem_forces(&T, &m, T.u, T.f, &e);
+    printf("contact: the no-contact crease has %ld nodes behind the surface, depth %.3f hz\n", T.ncontact, T.contact_depth / T.h[2]);
+    CHECK(T.ncontact > 0 && T.contact_depth > 0.2 * T.h[2]);
+    /* forces = -dE/du with contacts active (plane strain, and the same fold in 3D: 20 x 3 x 21 with
+       the state copied to every y row and made three-dimensional by noise) */
+    lce_rng_seed(&rng, 5);
+    lce_fem_perturb(&T, 0.003 * T.h[2], &rng);
+    e = contact_fd(&T, &m);
+    printf("contact: forces against central differences, plane strain: %.2e of max |f| (%ld contacts)\n", e, T.ncontact);
+    CHECK_MSG(e < 1e-6 && T.ncontact > 0, "%g", e);
+    lce_fem_free(&T);
+    {
+        lce_fem_mesh_options_t o3 = mesh(0.1, 0.015, 0.1, 20, 3, 21);
+        o3.contact = 0.5;
+        CHECK(lce_fem_create(&T, &o3) == LCE_OK);
+        for (k = 0; k < 21; k++)
+            for (j = 0; j < 3; j++)
+                for (i = 0; i < 20; i++)
+                    for (q = 0; q < 3; q++)
+                        T.u[3 * lce_fem_node(&T, (int)i, j, k) + q] = A.u[3 * lce_fem_node(&A, (int)i, 0, k) + q];
+        lce_rng_seed(&rng, 6);
+        lce_fem_perturb(&T, 0.003 * T.h[2], &rng);
+        e = contact_fd(&T, &m);
+        printf("contact: forces against central differences, 3D 20 x 3 x 21: %.2e of max |f| (%ld contacts)\n", e, T.ncontact);
+        CHECK_MSG(e < 1e-6 && T.ncontact >= 3, "%g (%ld contacts)", e, T.ncontact);
+        lce_fem_free(&T);
+    }
+    /* bad penalty refused; a clamped top has no contact */
+    o.contact = -1;
+    CHECK(lce_fem_create(&T, &o) == LCE_ERR_ARGS);
+    o.contact = 0.5; o.clamp_top = 1;
+    CHECK(lce_fem_create(&T, &o) == LCE_OK && T.contact == 0);
+    lce_fem_free(&T);
+    lce_fem_free(&A); lce_fem_free(&C);
+}
+
 static void test_driver_resume(void)
 {
     static char a[16384], b[16384];
@@ -850,5 +959,6 @@ int main(void)
     test_resume();
     test_driver_resume();
     test_crease();
+    test_contact();
     return TEST_REPORT();
 }
