@@ -1,4 +1,4 @@
-/* lce.h - v0.3.2 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.4.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -120,9 +120,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 3
-#define LCE_VERSION_PATCH 2
-#define LCE_VERSION_STRING "0.3.2"
+#define LCE_VERSION_MINOR 4
+#define LCE_VERSION_PATCH 0
+#define LCE_VERSION_STRING "0.4.0"
 
 #include <stddef.h>
 #include <stdint.h>
