@@ -45,10 +45,14 @@ all: $(DRIVERS) $(EXAMPLES)
 
 
 
-bin/%: drivers/%.c drivers/lce_cli.h drivers/lce_scene.h lce.h | bin
-	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
-bin/%: examples/%.c lce.h | bin
-	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
+# the drivers and examples share one compiled implementation of lce.h (LCE_LINKED: each then
+# compiles only its own code); built alone with plain cc, each still includes the implementation
+build/lce.o: lce.h | build
+	$(CC) $(ALLFLAGS) -DLCE_IMPLEMENTATION -x c -c -o $@ lce.h
+bin/%: drivers/%.c drivers/lce_cli.h drivers/lce_scene.h lce.h build/lce.o | bin
+	$(CC) $(ALLFLAGS) -DLCE_LINKED -o $@ $< build/lce.o $(LDFLAGS) $(LDLIBS)
+bin/%: examples/%.c lce.h build/lce.o | bin
+	$(CC) $(ALLFLAGS) -DLCE_LINKED -o $@ $< build/lce.o $(LDFLAGS) $(LDLIBS)
 build/%: tests/%.c tests/harness.h tests/drv.h lce.h $(wildcard drivers/*.c drivers/*.h) | build
 	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
 bin build:

@@ -27,7 +27,9 @@
    Exit status: 0 ok, 1 bad input (scene, summary, numbers), 2 usage, 3 I/O, a failed run or no
    interior minimum, 130 interrupted. */
 #define _POSIX_C_SOURCE 200809L
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
 #include "lce_cli.h"
 #include "lce_scene.h"

@@ -14,7 +14,10 @@
    Exit status: 0 done; 1 bad input (a malformed line, a non-finite number, det F <= 0, a NUL
    byte, a bad table; the line number is named and nothing is printed for it); 2 usage; 3 a
    non-finite result (the line is named) or a failed write. */
+#define _POSIX_C_SOURCE 200809L /* sigaction (lce_cli.h) */
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
 #include "lce_cli.h"
 

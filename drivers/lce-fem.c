@@ -13,7 +13,9 @@
    depend on each other (the ramp, the law's parameters, the solver's) are checked once, after
    parsing, in scene_resolve(); a key that would have no effect is an error. */
 #define _POSIX_C_SOURCE 200809L
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
 #include "lce_cli.h"
 #include <stddef.h>

@@ -17,7 +17,9 @@
    shown over a larger area).
    Exit status: 0 ok, 1 bad input, 2 usage, 3 I/O. */
 #define _POSIX_C_SOURCE 200809L
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
 #include "lce_cli.h"
 #include "lce_scene.h"

@@ -12,7 +12,10 @@
    that were in flight. The checkpoint is removed after the table is written.
    Exit status: 0 done, 1 bad input (a table or checkpoint that cannot be used), 2 usage,
    3 a failed build or write, 130 interrupted (rerun the same command to resume). */
+#define _POSIX_C_SOURCE 200809L /* sigaction (lce_cli.h) */
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
 #include "lce_cli.h"
 #include <time.h>

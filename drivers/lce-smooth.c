@@ -6,8 +6,13 @@
      lce-smooth --grid 36,12,12,8 --samples 40000 --iter 400 TABLE.lcet -o OUT.lces
 
    Progress and an estimate of the time left go to stderr; the fit statistics to stdout. */
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 #include <time.h>
 #ifdef _OPENMP
 #include <omp.h>

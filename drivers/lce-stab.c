@@ -16,9 +16,14 @@
    point seeded from the base state's microstructure so all of them follow one minimisation branch.
    Exit status: 0 done, 1 bad input (a table, a bracket without a sign change), 2 usage, 3 a
    numerical failure (non-finite moduli or eigenvalues) or a failed write. */
+#define _POSIX_C_SOURCE 200809L /* sigaction (lce_cli.h) */
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
 #include "lce_cli.h"
+
+#define STAB_PI 3.14159265358979323846
 
 typedef struct params {
     const char *law;      /* nh-spont | ni | r2 */
@@ -392,7 +397,7 @@ static int stab_main(params_t *pp, res_t *R, int argc, char **argv)
                    strcmp(p.law, "nh-spont") ? p.f : 1.0, p.bulk, p.mu, p.h);
         printf("# threshold search: %d sweeps, final bracket %.2e (min eigenvalue %.3e .. %.3e, impedance norm)\n",
                fst.iterations, fst.bracket, fst.g_lo, fst.g_hi);
-        printf("threshold %s = %.7f  critical theta/pi = %.5f\n", p.find, pc, thc / LCE__PI);
+        printf("threshold %s = %.7f  critical theta/pi = %.5f\n", p.find, pc, thc / STAB_PI);
         if (!strcmp(p.find, "lambda-s")) printf("# (lambda_z/lambda_x at threshold: lambda_s^1.5 = %.5f)\n", pow(pc, 1.5));
         if (fflush(stdout) != 0 || ferror(stdout)) { cli_err("cannot write to stdout: %s", strerror(errno ? errno : EIO)); return CLI_FAIL; }
         return CLI_OK;
@@ -458,9 +463,9 @@ static int stab_main(params_t *pp, res_t *R, int argc, char **argv)
                 if (f == csv) fprintf(f, "%.6f,%.9g,%.9g\n", th, R->curve[s], R->curve2[s]);
                 else fprintf(f, "%.4f  %.6f\n", th, R->curve[s]);
             }
-            fprintf(f, "# most unstable (%s): theta/pi = %.5f, min eigenvalue = %.6g\n", nn, thmin / LCE__PI, emin);
+            fprintf(f, "# most unstable (%s): theta/pi = %.5f, min eigenvalue = %.6g\n", nn, thmin / STAB_PI, emin);
             fprintf(f, "# most unstable (%s): theta/pi = %.5f, min eigenvalue = %.6g\n",
-                    p.norm == LCE_STAB_NORM_PAPER ? "impedance" : "paper", thmin2 / LCE__PI, emin2);
+                    p.norm == LCE_STAB_NORM_PAPER ? "impedance" : "paper", thmin2 / STAB_PI, emin2);
             if (nnonell)
                 fprintf(f, "# WARNING: strong ellipticity fails at %d of %d angles (real bulk waves: the bulk is unstable,\n"
                            "#          the half-space analysis does not apply there; no decaying solution counts as 0)\n",

@@ -4,8 +4,12 @@
    found by golden section). The ideal energy W_I rotates its director at l = ls^(3/2) with no
    cost at the end points, the non-ideal W_NI pays for leaving n0; neither is relaxed by
    microstructure here (see relax_curves for that). Writes energy_curves.csv and .svg. */
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
+#include <math.h>
+#include <stdio.h>
 
 static double energy_at(const lce_material_t *m, double l, double lz)
 {

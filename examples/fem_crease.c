@@ -2,7 +2,9 @@
    spontaneously elongating neo-Hookean rubber W_NH(F Ls^-1(x)), B = 100 mu, is clamped below and
    loaded by raising lambda_s; past the Biot point (~2.3 on this mesh) its free surface creases.
    Prints amplitude/thickness per stage. Runs in ~15 s. */
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
 #include <stdio.h>
 

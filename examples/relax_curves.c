@@ -5,8 +5,13 @@
    W_NI (unrelaxed), the interpolated table and the exact re-minimisation are compared.
    Usage: relax_curves [TABLE [OUTDIR]]   (default data/r2_ls2_a0.05.lcet, out/)
    Writes OUTDIR/relax_uniaxial.csv, relax_shear.csv and four SVG plots. */
+#ifndef LCE_LINKED /* make links one shared build of the implementation, build/lce.o */
 #define LCE_IMPLEMENTATION
+#endif
 #include "lce.h"
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
 
 #define NPT 81
 
