@@ -705,7 +705,7 @@ typedef struct lce_fem {
     long *row_bad;
     double *row_badJ;
     int *row_badr;
-    double *cbuf; int *cibuf; long ncbuf, ncibuf; /* self-contact scratch (section 8.2b) */
+    double *cbuf; int *cibuf; long ncibuf; /* self-contact scratch (section 8.2b) */
 } lce_fem_t;
 
 LCEDEF lce_fem_mesh_options_t lce_fem_mesh_options_default(void);
@@ -6892,28 +6892,60 @@ static void lce__fem_lat(const double iA[4], const double p[3], double st[2])
     st[1] = iA[2] * p[0] + iA[3] * p[1];
 }
 
+/* the top triangles, fixed by the mesh: per triangle 3 x (top node, image bits: 1 +a1, 2 +a2),
+   counter-clockwise seen from +z in the reference; the tets' top faces {4,5,7} and {4,6,7} of
+   the start corner's frame (xy bits) */
+static void lce__fem_top_tris(const lce_fem_t *fem, int *tv)
+{
+    const int nx = fem->nx, ny = fem->ny;
+    long t;
+    for (t = 0; t < 2 * (long)nx * ny; t++) {
+        const int i = (int)((t / 2) % nx), j = (int)((t / 2) / nx), s0 = lce__fem_start(fem, i, j);
+        int c[3], v;
+        c[0] = s0; c[1] = (t & 1) ? (2 ^ s0) : (1 ^ s0); c[2] = 3 ^ s0;
+        if (((c[1] & 1) - (c[0] & 1)) * (((c[2] >> 1) & 1) - ((c[0] >> 1) & 1)) -
+            (((c[1] >> 1) & 1) - ((c[0] >> 1) & 1)) * ((c[2] & 1) - (c[0] & 1)) < 0) { v = c[1]; c[1] = c[2]; c[2] = v; }
+        for (v = 0; v < 3; v++) {
+            const int di = c[v] & 1, dj = (c[v] >> 1) & 1;
+            tv[6 * t + 2 * v] = (i + di) % nx + nx * ((j + dj) % ny);
+            tv[6 * t + 2 * v + 1] = (i + di >= nx ? 1 : 0) | (j + dj >= ny ? 2 : 0);
+        }
+    }
+}
+
+/* position of vertex v of triangle t (its image by the lattice vectors a1, a2 included) */
+static void lce__fem_tri_vertex(const double *P, const int *tv, const double a1[3], const double a2[3], long t, int v,
+                                double x[3])
+{
+    const int nd = tv[6 * t + 2 * v], im = tv[6 * t + 2 * v + 1];
+    int q;
+    for (q = 0; q < 3; q++) x[q] = P[3 * nd + q] + ((im & 1) ? a1[q] : 0) + ((im & 2) ? a2[q] : 0);
+}
+
 static lce_result lce__fem_contact(lce_fem_t *fem, const lce_material_t *m, const double *u, double *f, double *E)
 {
     const int nx = fem->nx, ny = fem->ny, top = fem->nz - 1;
     const long nt = (long)nx * ny, ntri = 2 * nt, base = nt * top;
-    const double k = lce__fem_contact_k(fem, m);
-    const double dmax = fem->h[2] < fem->h[0] ? (fem->h[2] < fem->h[1] ? fem->h[2] : fem->h[1]) : (fem->h[0] < fem->h[1] ? fem->h[0] : fem->h[1]);
-    double a1[3], a2[3], iA[4], det, Ec = 0, depth = 0;
-    double *P;
-    int *tv, *cnt, *start, *item, nbx = nx / 2 > 1 ? nx / 2 : 1, nby = ny / 2 > 1 ? ny / 2 : 1, q;
-    long a, t, nitem = 0, nc = 0, need_d, need_i;
+    const double k = lce__fem_contact_k(fem, m), dmax = fmin(fmin(fem->h[0], fem->h[1]), fem->h[2]);
+    const int nbx = nx / 2 > 1 ? nx / 2 : 1, nby = ny / 2 > 1 ? ny / 2 : 1;
+    const long nb = (long)nbx * nby;
+    double a1[3], a2[3], iA[4], det, Ec = 0, depth = 0, *P;
+    int *tv, *rb, *start, *item, q;
+    long a, t, b, nitem = 0, nc = 0, need_i;
     for (q = 0; q < 3; q++) { a1[q] = fem->Fbar[3 * q] * fem->L[0]; a2[q] = fem->Fbar[3 * q + 1] * fem->L[1]; }
     det = a1[0] * a2[1] - a1[1] * a2[0];
     if (!(fabs(det) > 0)) return LCE_ERR_ARGS;
     iA[0] = a2[1] / det; iA[1] = -a2[0] / det; iA[2] = -a1[1] / det; iA[3] = a1[0] / det;
-    /* scratch: positions 3 nt; per triangle 3 x (node, image bits: 1 +a1, 2 +a2), bin counts and
-       starts, items */
-    need_d = 3 * nt;
-    need_i = 6 * ntri + 2 * ((long)nbx * nby + 1);
-    if (fem->ncbuf < need_d) {
-        LCE_FREE(fem->cbuf); fem->ncbuf = 0;
-        if (!(fem->cbuf = (double *)LCE_MALLOC((size_t)need_d * sizeof(double)))) return LCE_ERR_NOMEM;
-        fem->ncbuf = need_d;
+    /* scratch: positions (3 nt doubles); the triangles (6 ntri ints, built once), their bin
+       ranges (4 ntri), bin starts (nb + 1) and the bins' items (grown as needed) */
+    if (!fem->cbuf) {
+        if (!(fem->cbuf = (double *)LCE_MALLOC((size_t)(3 * nt) * sizeof(double)))) return LCE_ERR_NOMEM;
+    }
+    need_i = 10 * ntri + nb + 1;
+    if (!fem->cibuf) {
+        if (!(fem->cibuf = (int *)LCE_MALLOC((size_t)need_i * sizeof(int)))) return LCE_ERR_NOMEM;
+        fem->ncibuf = need_i;
+        lce__fem_top_tris(fem, fem->cibuf);
     }
     P = fem->cbuf;
     for (a = 0; a < nt; a++) {
@@ -6922,79 +6954,48 @@ static lce_result lce__fem_contact(lce_fem_t *fem, const lce_material_t *m, cons
         for (q = 0; q < 3; q++)
             P[3 * a + q] = fem->Fbar[3 * q] * X[0] + fem->Fbar[3 * q + 1] * X[1] + fem->Fbar[3 * q + 2] * X[2] + u[3 * (base + a) + q];
     }
-    /* triangles, counter-clockwise from +z in the reference, and their boxes in bins */
-    {
-        long ni;
-        int pass;
-        for (pass = 0; pass < 2; pass++) {
-            if (pass == 1) {
-                long acc = 0, b;
-                need_i = 6 * ntri + 2 * ((long)nbx * nby + 1) + nitem;
-                if (fem->ncibuf < need_i) {
-                    int *nb = (int *)LCE_MALLOC((size_t)need_i * sizeof(int));
-                    if (!nb) return LCE_ERR_NOMEM;
-                    if (fem->cibuf) memcpy(nb, fem->cibuf, (size_t)(6 * ntri + (long)nbx * nby + 1) * sizeof(int));
-                    LCE_FREE(fem->cibuf); fem->cibuf = nb; fem->ncibuf = need_i;
-                }
-                tv = fem->cibuf; cnt = tv + 6 * ntri; start = cnt + (long)nbx * nby + 1; item = start + (long)nbx * nby + 1;
-                for (b = 0; b < (long)nbx * nby; b++) { start[b] = (int)acc; acc += cnt[b]; cnt[b] = 0; }
-                start[(long)nbx * nby] = (int)acc;
-            } else {
-                if (fem->ncibuf < need_i) {
-                    LCE_FREE(fem->cibuf); fem->ncibuf = 0;
-                    if (!(fem->cibuf = (int *)LCE_MALLOC((size_t)need_i * sizeof(int)))) return LCE_ERR_NOMEM;
-                    fem->ncibuf = need_i;
-                }
-                tv = fem->cibuf; cnt = tv + 6 * ntri; start = item = NULL;
-                memset(cnt, 0, (size_t)((long)nbx * nby + 1) * sizeof(int));
-            }
-            ni = 0;
-            for (t = 0; t < ntri; t++) {
-                const int i = (int)((t / 2) % nx), j = (int)((t / 2) / nx), s0 = lce__fem_start(fem, i, j);
-                int c[3], v, bx0, bx1, by0, by1, bx, by;
-                double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
-                if (pass == 0) {
-                    /* the tets' top faces {4,5,7} and {4,6,7} of the start corner's frame (xy bits) */
-                    double r0[2], r1[2], r2[2], cz;
-                    c[0] = s0; c[1] = (t & 1) ? (2 ^ s0) : (1 ^ s0); c[2] = 3 ^ s0;
-                    r0[0] = c[0] & 1; r0[1] = (c[0] >> 1) & 1; r1[0] = c[1] & 1; r1[1] = (c[1] >> 1) & 1;
-                    r2[0] = c[2] & 1; r2[1] = (c[2] >> 1) & 1;
-                    cz = (r1[0] - r0[0]) * (r2[1] - r0[1]) - (r1[1] - r0[1]) * (r2[0] - r0[0]);
-                    if (cz < 0) { int x = c[1]; c[1] = c[2]; c[2] = x; }
-                    for (v = 0; v < 3; v++) {
-                        int di = c[v] & 1, dj = (c[v] >> 1) & 1;
-                        tv[6 * t + 2 * v] = (int)((i + di) % nx + (long)nx * ((j + dj) % ny));
-                        tv[6 * t + 2 * v + 1] = (i + di >= nx ? 1 : 0) | (j + dj >= ny ? 2 : 0);
-                    }
-                }
-                for (v = 0; v < 3; v++) {
-                    const int nd = tv[6 * t + 2 * v], im = tv[6 * t + 2 * v + 1];
-                    double pv[3], st[2];
-                    for (q = 0; q < 3; q++) pv[q] = P[3 * nd + q] + ((im & 1) ? a1[q] : 0) + ((im & 2) ? a2[q] : 0);
-                    lce__fem_lat(iA, pv, st);
-                    for (q = 0; q < 2; q++) { if (st[q] < lo[q]) lo[q] = st[q]; if (st[q] > hi[q]) hi[q] = st[q]; }
-                }
-                /* margin dmax in lattice units (bounded by the inverse's row norms) */
-                {
-                    double ms = dmax * (fabs(iA[0]) + fabs(iA[1])), mt = dmax * (fabs(iA[2]) + fabs(iA[3]));
-                    lo[0] -= ms; hi[0] += ms; lo[1] -= mt; hi[1] += mt;
-                }
-                bx0 = (int)floor(lo[0] * nbx); bx1 = (int)floor(hi[0] * nbx);
-                by0 = (int)floor(lo[1] * nby); by1 = (int)floor(hi[1] * nby);
-                if (bx1 - bx0 >= nbx) { bx0 = 0; bx1 = nbx - 1; }
-                if (by1 - by0 >= nby) { by0 = 0; by1 = nby - 1; }
-                for (by = by0; by <= by1; by++)
-                    for (bx = bx0; bx <= bx1; bx++) {
-                        int wx = ((bx % nbx) + nbx) % nbx, wy = ((by % nby) + nby) % nby;
-                        long b = wx + (long)nbx * wy;
-                        if (pass == 1) item[start[b] + cnt[b]] = (int)t;
-                        cnt[b]++;
-                        ni++;
-                    }
-            }
-            nitem = ni;
+    /* each triangle's bins: its lattice bounding box widened by dmax (bounded by the inverse's
+       row norms), all bins when it spans a period; counted, then filled in triangle order */
+    tv = fem->cibuf; rb = tv + 6 * ntri; start = rb + 4 * ntri;
+    memset(start, 0, (size_t)(nb + 1) * sizeof(int));
+    for (t = 0; t < ntri; t++) {
+        double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+        const double ms = dmax * (fabs(iA[0]) + fabs(iA[1])), mt = dmax * (fabs(iA[2]) + fabs(iA[3]));
+        int v, *r = rb + 4 * t, bx, by;
+        for (v = 0; v < 3; v++) {
+            double pv[3], st[2];
+            lce__fem_tri_vertex(P, tv, a1, a2, t, v, pv);
+            lce__fem_lat(iA, pv, st);
+            for (q = 0; q < 2; q++) { if (st[q] < lo[q]) lo[q] = st[q]; if (st[q] > hi[q]) hi[q] = st[q]; }
         }
+        r[0] = (int)floor((lo[0] - ms) * nbx); r[1] = (int)floor((hi[0] + ms) * nbx);
+        r[2] = (int)floor((lo[1] - mt) * nby); r[3] = (int)floor((hi[1] + mt) * nby);
+        if (r[1] - r[0] >= nbx) { r[0] = 0; r[1] = nbx - 1; }
+        if (r[3] - r[2] >= nby) { r[2] = 0; r[3] = nby - 1; }
+        for (by = r[2]; by <= r[3]; by++)
+            for (bx = r[0]; bx <= r[1]; bx++) start[((bx % nbx) + nbx) % nbx + (long)nbx * (((by % nby) + nby) % nby) + 1]++;
     }
+    for (b = 0; b < nb; b++) start[b + 1] += start[b];
+    nitem = start[nb];
+    if (fem->ncibuf < need_i + nitem) {
+        int *ni = (int *)LCE_MALLOC((size_t)(need_i + nitem) * sizeof(int));
+        if (!ni) return LCE_ERR_NOMEM;
+        memcpy(ni, fem->cibuf, (size_t)need_i * sizeof(int));
+        LCE_FREE(fem->cibuf); fem->cibuf = ni; fem->ncibuf = need_i + nitem;
+        tv = fem->cibuf; rb = tv + 6 * ntri; start = rb + 4 * ntri;
+    }
+    item = start + nb + 1;
+    for (t = 0; t < ntri; t++) {
+        const int *r = rb + 4 * t;
+        int bx, by;
+        for (by = r[2]; by <= r[3]; by++)
+            for (bx = r[0]; bx <= r[1]; bx++) {
+                b = ((bx % nbx) + nbx) % nbx + (long)nbx * (((by % nby) + nby) % nby);
+                item[start[b]++] = (int)t;
+            }
+    }
+    for (b = nb; b > 0; b--) start[b] = start[b - 1];  /* the fill advanced each start to the next */
+    start[0] = 0;
     /* nodes against the triangles of their bin: the closest point q of the nearby surface
        (face, edge or vertex of the nearest triangle; the distance is continuous as q moves from
        one triangle to the next), penetrating when p_a - q points against the summed normals of
@@ -7025,10 +7026,7 @@ static lce_result lce__fem_contact(lce_fem_t *fem, const lce_material_t *m, cons
                 if (di >= -1 && di <= 1 && dj >= -1 && dj <= 1) break;
             }
             if (v < 3) continue;
-            for (v = 0; v < 3; v++) {
-                const int nd = tv[6 * tt + 2 * v], im = tv[6 * tt + 2 * v + 1];
-                for (q = 0; q < 3; q++) pv[v][q] = P[3 * nd + q] + ((im & 1) ? a1[q] : 0) + ((im & 2) ? a2[q] : 0);
-            }
+            for (v = 0; v < 3; v++) lce__fem_tri_vertex(P, tv, a1, a2, tt, v, pv[v]);
             /* the image of the triangle nearest to a */
             {
                 double c[3], sh[3];
