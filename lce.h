@@ -763,6 +763,9 @@ typedef struct lce_fem_solve_options {
                                 For laws with flat directions (relaxed laws at f = 1), where the residual
                                 creeps while the energy no longer moves */
     long ewindow;            /* evaluations of that window, default 500 */
+    int tangent;             /* LCE_FEM_STATIC only: 1 = precondition by the exact tangent stiffness
+                                (lce_fem_static_options_t precond = 5: plane strain without contact,
+                                else the Fourier one); 0 = the default */
     volatile int *stop;      /* non-NULL and *stop != 0: return LCE_ERR_INTERRUPTED at a step
                                 boundary (state consistent, resumable); for SIGINT handlers */
     /* monitor: called every monitor_every steps (default 100) before the update; a nonzero
@@ -794,7 +797,9 @@ typedef struct lce_fem_static_options {
     int precond;          /* 2: Fourier-z-band solve of the linearised slab (default), 1: lumped nodal
                              stiffness diagonal, 0: identity; experimental: 3 Fourier with a local 3x3
                              block correction K_cur^-1/2 K_ref^1/2, 4 block Jacobi K_cur^-1 (measured on
-                             the crease stage: 4705 and 2113 evaluations against 2778 for 2) */
+                             the crease stage: 4705 and 2113 evaluations against 2778 for 2);
+                             5: the exact tangent stiffness at the start state, by coloured force
+                             differences, band Cholesky (plane strain, ny = 1, no contact; else 2) */
     double max_step;      /* largest nodal displacement of one step, multiple of min(h); default 0.5 */
     int energy;           /* line search: 1 trust the energy (Wolfe), 0 forces only (secant on f.d),
                              -1 auto (default): energy first, forces only once the energy is seen to
@@ -838,6 +843,11 @@ typedef struct lce_fem_static {
                                        factor > 64 (else NULL) */
     double *hre, *him, *band, *rhs; /* spectra, band factor and right-hand side of one mode */
     double *T;                      /* 9 per node: local correction K_cur^-1/2 K_ref^1/2 (or NULL) */
+    /* tangent preconditioner (precond = 5; rebuilt at each call, not saved) */
+    long ntan, tanbw;               /* free dofs, band width of their tangent (0: not in use) */
+    long *tanpos;                   /* dof -> row (-1: fixed), 3 nnodes */
+    double *tanL, *tanx;            /* band Cholesky factor, ntan x (tanbw + 1); work, ntan */
+    double tanshift;                /* diagonal shift that made it positive definite (0 if none) */
     double *factors;                /* band factors of all modes (or NULL: factored per application) */
     int blocks;                     /* 1: T in use (Fourier) or K_cur^-1 (block Jacobi, no Fourier) */
 } lce_fem_static_t;
@@ -7285,8 +7295,10 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
     lce_result r;
     if (o.method == LCE_FEM_STATIC) {
         long ev = 0;
+        lce_fem_static_options_t so = lce_fem_static_options_default();
+        if (o.tangent) so.precond = 5;
         if ((r = lce__fem_static_state(fem)) != LCE_OK) return r;
-        r = lce_fem_minimize(fem, m, &o, NULL, fem->static_state, st, &ev);
+        r = lce_fem_minimize(fem, m, &o, &so, fem->static_state, st, &ev);
         if (st) st->evals = ev;
         return r;
     }
@@ -7485,6 +7497,7 @@ LCEDEF void lce_fem_static_free(lce_fem_static_t *st)
     LCE_FREE(st->dinv); LCE_FREE(st->xt); LCE_FREE(st->gt); LCE_FREE(st->work);
     LCE_FREE(st->twx); LCE_FREE(st->twy); LCE_FREE(st->hre); LCE_FREE(st->him); LCE_FREE(st->line); LCE_FREE(st->blue[0]); LCE_FREE(st->blue[1]);
     LCE_FREE(st->band); LCE_FREE(st->rhs); LCE_FREE(st->T); LCE_FREE(st->factors);
+    LCE_FREE(st->tanpos); LCE_FREE(st->tanL); LCE_FREE(st->tanx);
     memset(st, 0, sizeof *st);
 }
 
@@ -8186,6 +8199,156 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
     return LCE_OK;
 }
 
+/* ---- Tangent preconditioner (precond = 5) -------------------------------------------------
+   WHY. On a creased state the Fourier preconditioner (the homogeneous slab's stiffness) misses
+     the fold, and no local patch repairs it: the exact tangent K of a region around the fold
+     (nodes of tets with |F - Fbar| > 0.25 to 1.5, 10-70 % of the dofs) added to the Fourier
+     inverse, or put in its place there, took 600-1600 evaluations on the crease stage 2.40 ->
+     2.45 (30 x 1 x 31) against 2773 for the Fourier one alone; the exact tangent of the whole
+     slab took 43 (plus 76 to build it). The fold couples to the whole slab.
+   WHAT. H0 = K^-1, K = -df/du at the start state of the call (the law's exact tangent with the
+     nodal bulk term, clamped nodes removed), symmetrised, shifted by s I (s = 1e-4 max K_ii,
+     doubled until positive definite) if it is not positive definite (a state past an instability).
+   HOW. Columns by forward differences (step 1e-7 min h) of lce_fem_forces, coloured: a node's
+     force depends on the nodes within two cells (its tets, and the nodal J of their nodes), so
+     the nodes of one colour are 5 apart along x and z (the last nx mod 5 columns get colours of
+     their own, so the periodic wrap keeps them apart) and one evaluation gives all their
+     columns: (5 + nx mod 5) x 5 x 3 evaluations plus one, counted in the evaluations. Rows in
+     natural order (node i + nx k): band width 3 (2 nx + 2) + 2, or up to 3 (3 nx) with the
+     periodic wrap; band Cholesky O(N b^2) (N = 3 nx (nz - 1)), about 0.1 s for 30 x 1 x 31.
+   WHERE. Plane strain (ny = 1) only: in 3D the band is 3 nx ny wide and O(N b^2) is out of reach
+     (42k x 4k^2 for 30 x 15 x 31); there, and with self-contact (whose stencil is not two cells),
+     the Fourier preconditioner is used. A resumed run rebuilds K at the resumed state, so it is
+     not bitwise equal to an uninterrupted one (the result is the same to the tolerance). */
+static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
+{
+    long nn = fem->nnodes, n3 = 3 * nn, a, N = 0, bw = 0, i, r, c, j;
+    int nx = fem->nx, nz = fem->nz, cx = 5 + nx % 5, ci, ck, q, tries;
+    double *f0 = NULL, *f1 = NULL, *up = NULL, *L, E, eps, dmax = 0, shift = 0;
+    double hmin = fmin(fmin(fem->h[0], fem->h[1]), fem->h[2]);
+    lce_result res = LCE_OK;
+    st->ntan = 0;
+    if (fem->ny != 1 || fem->contact > 0) return LCE_OK;
+    if (!st->tanpos) { st->tanpos = (long *)LCE_MALLOC(n3 * sizeof(long)); if (!st->tanpos) return LCE_ERR_NOMEM; }
+    /* rows layer by layer, each layer's ring folded (0, nx-1, 1, nx-2, ...) so that periodic
+       neighbours are near: band width 3 (2 nx + 5) instead of up to 3 (3 nx) */
+    for (a = 0; a < nz; a++) for (i = 0; i < nx; i++) {
+        long nd = lce_fem_node(fem, (int)(i % 2 ? nx - 1 - i / 2 : i / 2), 0, (int)a);
+        for (q = 0; q < 3; q++) st->tanpos[3 * nd + q] = lce_fem_node_fixed(fem, nd) ? -1 : N++;
+    }
+    if (N == 0) return LCE_OK;
+    /* band width over the coupled pairs (a, b within two cells, wrapped in x) */
+    for (a = 0; a < nn; a++) {
+        int ii = (int)(a % nx), kk = (int)(a / nx), di, dk;
+        if (st->tanpos[3 * a] < 0) continue;
+        for (dk = -2; dk <= 2; dk++) for (di = -2; di <= 2; di++) {
+            long b, d;
+            if (kk + dk < 0 || kk + dk >= nz) continue;
+            b = lce_fem_node(fem, ii + di, 0, kk + dk);
+            if (st->tanpos[3 * b] < 0) continue;
+            d = labs(st->tanpos[3 * b] - st->tanpos[3 * a]) + 2;
+            if (d > bw) bw = d;
+        }
+    }
+    LCE_FREE(st->tanL); LCE_FREE(st->tanx);
+    st->tanL = L = (double *)LCE_MALLOC((size_t)N * (bw + 1) * sizeof(double));
+    st->tanx = (double *)LCE_MALLOC(N * sizeof(double));
+    f0 = (double *)LCE_MALLOC(n3 * sizeof(double)); f1 = (double *)LCE_MALLOC(n3 * sizeof(double));
+    up = (double *)LCE_MALLOC(n3 * sizeof(double));
+    if (!L || !st->tanx || !f0 || !f1 || !up) { res = LCE_ERR_NOMEM; goto out; }
+    memset(L, 0, (size_t)N * (bw + 1) * sizeof(double));
+    res = lce_fem_forces(fem, m, fem->u, f0, &E);
+    (*evals)++;
+    if (res != LCE_OK) goto out;
+    eps = 1e-7 * hmin;
+    for (ck = 0; ck < 5; ck++) for (ci = 0; ci < cx; ci++) for (q = 0; q < 3; q++) {
+        int any = 0;
+        memcpy(up, fem->u, n3 * sizeof(double));
+        for (a = 0; a < nn; a++) {
+            int ii = (int)(a % nx), kk = (int)(a / nx);
+            int col = ii < nx - nx % 5 ? ii % 5 : 5 + ii - (nx - nx % 5);
+            if (st->tanpos[3 * a] < 0 || col != ci || kk % 5 != ck) continue;
+            up[3 * a + q] += eps; any = 1;
+        }
+        if (!any) continue;
+        res = lce_fem_forces(fem, m, up, f1, &E);
+        (*evals)++;
+        if (res != LCE_OK) goto out;
+        for (a = 0; a < nn; a++) {
+            int ii = (int)(a % nx), kk = (int)(a / nx), di, dk, qq;
+            if (st->tanpos[3 * a] < 0) continue;
+            for (dk = -2; dk <= 2; dk++) for (di = -2; di <= 2; di++) {
+                int i2 = ((ii + di) % nx + nx) % nx, k2 = kk + dk, col;
+                long b;
+                if (k2 < 0 || k2 >= nz || k2 % 5 != ck) continue;
+                col = i2 < nx - nx % 5 ? i2 % 5 : 5 + i2 - (nx - nx % 5);
+                if (col != ci) continue;
+                b = lce_fem_node(fem, i2, 0, k2);
+                if ((c = st->tanpos[3 * b + q]) < 0) continue;
+                for (qq = 0; qq < 3; qq++) {
+                    double v = -0.5 * (f1[3 * a + qq] - f0[3 * a + qq]) / eps;  /* half of K_rc */
+                    r = st->tanpos[3 * a + qq];
+                    if (r == c) v *= 2;  /* the diagonal is measured once */
+                    if (r >= c) L[r * (bw + 1) + (r - c)] += v; else L[c * (bw + 1) + (c - r)] += v;
+                }
+                break;  /* one node of this colour within two cells */
+            }
+        }
+    }
+    for (i = 0; i < N; i++) if (L[i * (bw + 1)] > dmax) dmax = L[i * (bw + 1)];
+    {
+        /* band Cholesky L[r][r - c], from a copy so that a failure can be retried with a shift */
+        double *K = (double *)LCE_MALLOC((size_t)N * (bw + 1) * sizeof(double));
+        if (!K) { res = LCE_ERR_NOMEM; goto out; }
+        memcpy(K, L, (size_t)N * (bw + 1) * sizeof(double));
+        /* start from half the shift the last call needed (stages of a ramp need similar ones) */
+        shift = st->tanshift > 0 ? 0.5 * st->tanshift : 0;
+        for (tries = 0; tries < 60; tries++) {
+            int ok = 1;
+            if (tries || shift > 0) { memcpy(L, K, (size_t)N * (bw + 1) * sizeof(double)); for (i = 0; i < N; i++) L[i * (bw + 1)] += shift; }
+            for (c = 0; c < N && ok; c++) {
+                double sum = L[c * (bw + 1)];
+                for (j = (c - bw > 0 ? c - bw : 0); j < c; j++) sum -= L[c * (bw + 1) + (c - j)] * L[c * (bw + 1) + (c - j)];
+                if (!(sum > 0)) { ok = 0; break; }
+                sum = sqrt(sum);
+                L[c * (bw + 1)] = sum;
+                for (r = c + 1; r < N && r <= c + bw; r++) {
+                    double v = L[r * (bw + 1) + (r - c)];
+                    for (j = (r - bw > 0 ? r - bw : 0); j < c; j++) v -= L[r * (bw + 1) + (r - j)] * L[c * (bw + 1) + (c - j)];
+                    L[r * (bw + 1) + (r - c)] = v / sum;
+                }
+            }
+            if (ok) break;
+            shift = shift == 0 ? 1e-4 * dmax : 2 * shift;
+        }
+        LCE_FREE(K);
+        if (tries == 60) goto out;  /* not positive definite even shifted: Fourier instead */
+    }
+    st->ntan = N; st->tanbw = bw; st->tanshift = shift;
+out:
+    LCE_FREE(f0); LCE_FREE(f1); LCE_FREE(up);
+    return res;
+}
+
+static void lce__fst_tangent_apply(const lce_fem_static_t *st, const double *in, double *out)
+{
+    long N = st->ntan, bw = st->tanbw, r, j, i, n3 = st->n3;
+    const double *L = st->tanL;
+    double *x = st->tanx;
+    for (i = 0; i < n3; i++) if (st->tanpos[i] >= 0) x[st->tanpos[i]] = in[i];
+    for (r = 0; r < N; r++) {
+        double v = x[r];
+        for (j = (r - bw > 0 ? r - bw : 0); j < r; j++) v -= L[r * (bw + 1) + (r - j)] * x[j];
+        x[r] = v / L[r * (bw + 1)];
+    }
+    for (r = N - 1; r >= 0; r--) {
+        double v = x[r];
+        for (j = r + 1; j < N && j <= r + bw; j++) v -= L[j * (bw + 1) + (j - r)] * x[j];
+        x[r] = v / L[r * (bw + 1)];
+    }
+    for (i = 0; i < n3; i++) out[i] = st->tanpos[i] >= 0 ? x[st->tanpos[i]] : 0.0;
+}
+
 /* out = P^-1 in (out may alias in only for the diagonal preconditioners) */
 static void lce__fst_prec(lce_fem_static_t *st, const lce_fem_t *fem, const double *in, double *out)
 {
@@ -8215,7 +8378,8 @@ static void lce__fst_prec(lce_fem_static_t *st, const lce_fem_t *fem, const doub
             double o2 = T[6] * v[0] + T[7] * v[1] + T[8] * v[2];
             out[3 * a] = o0 * st->dinv[3 * a]; out[3 * a + 1] = o1 * st->dinv[3 * a]; out[3 * a + 2] = o2 * st->dinv[3 * a];
         }
-    } else if (st->fourier) lce__fst_fourier_apply(st, fem, in, out);
+    } else if (st->ntan > 0) lce__fst_tangent_apply(st, in, out);
+    else if (st->fourier) lce__fst_fourier_apply(st, fem, in, out);
     else for (i = 0; i < st->n3; i++) out[i] = st->dinv[i] * in[i];
 }
 
@@ -8576,7 +8740,7 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
     if (fem->h[2] < hmin) hmin = fem->h[2];
     lce__fst_precond(fem, m, so.precond == 1, st->dinv);
     st->fourier = 0; st->blocks = 0;
-    if ((so.precond == 2 || so.precond == 3) && st->method != LCE_FEM_STATIC_FIRE2) {
+    if ((so.precond == 2 || so.precond == 3 || so.precond == 5) && st->method != LCE_FEM_STATIC_FIRE2) {
         r = lce__fst_fourier_setup(st, fem, m);
         if (r != LCE_OK) goto done;
     }
@@ -8589,6 +8753,13 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
     memset(fem->v, 0, n3 * sizeof(double));
     fem->fail.why = LCE_OK; fem->fail.tet = -1;
     ev0 = st->evals; step0 = fem->steps;
+    st->ntan = 0;
+    if (so.precond == 5 && st->method != LCE_FEM_STATIC_FIRE2) {
+        long ev = 0;
+        r = lce__fst_tangent_setup(st, fem, m, &ev);
+        st->evals += ev; fem->steps += ev;
+        if (r != LCE_OK) goto done;
+    }
     if (!st->have_g) {
         rf = lce_fem_forces(fem, m, u, gt, &st->E);
         st->evals++; fem->steps++;

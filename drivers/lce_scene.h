@@ -33,6 +33,7 @@ typedef struct scene {
     int unload;
     double unload_to;
     int solver;                  /* SOLVER_AUTO or an lce_fem_method */
+    int precond;                 /* static solver: 0 Fourier, 1 the exact tangent (plane strain) */
     double rho, dt_factor, damping, ftol, ketol, etol;
     long etol_window;
     long max_steps;
@@ -81,6 +82,7 @@ static const choice_t ch_ramp[] = {{"none", RAMP_NONE}, {"lambda_s", RAMP_LAMBDA
 /* solvers by name: a new lce_fem_method is one line here */
 static const choice_t ch_solver[] = {{"auto", SOLVER_AUTO}, {"damped", LCE_FEM_DAMPED}, {"fire", LCE_FEM_FIRE},
                                      {"static", LCE_FEM_STATIC}, {NULL, 0}};
+static const choice_t ch_precond[] = {{"fourier", 0}, {"tangent", 1}, {NULL, 0}};
 static const choice_t ch_vtk[] = {{"none", 0}, {"final", 1}, {"stages", 2}, {NULL, 0}};
 static const choice_t ch_auto[] = {{"auto", -1}, {NULL, 0}};
 static const choice_t ch_start[] = {{"reference", 0}, {NULL, 0}};
@@ -126,6 +128,7 @@ static const key_t keys[] = {
     K("damping", damping, T_DBL, "auto", NULL, 0, BIG, 0, ch_auto, "gamma [1/time] of damped dynamics; auto = 2 omega_1 (critical, slowest mode)"),
     K("ftol", ftol, T_DBL, "1e-6", NULL, 0, 1, OPEN_LO, NULL, "converged when max nodal force / (mu hbar^2) < ftol (1e-8 near an instability)"),
     K("ketol", ketol, T_DBL, "1e-14", NULL, 0, 1, OPEN_LO, NULL, "... and kinetic energy / (mu V) < ketol"),
+    K("precond", precond, T_ENUM, "fourier", NULL, 0, 0, 0, ch_precond, "static solver: fourier (the flat slab's stiffness) or tangent (on stages that start patterned: the exact tangent at the start; plane strain, ny = 1, no contact; auto then stays static; a resume rebuilds it, not bitwise)"),
     K("etol", etol, T_DBL, "0", NULL, 0, 1, 0, NULL, "static: also converged when E fell by < etol |E| over etol_window evaluations (0 = off; relaxed laws at f = 1)"),
     K("etol_window", etol_window, T_LONG, "500", NULL, 1, 1e9, 0, NULL, "evaluations of the etol window"),
     K("max_steps", max_steps, T_LONG, "200000", NULL, 1, 1000000000, 0, NULL, "step limit per stage (then the stage is logged as not converged)"),
@@ -363,6 +366,10 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
     if (s->solver == LCE_FEM_DAMPED && given(s, "fire_dtmax")) SCENE_ERR(given(s, "fire_dtmax"), "fire_dtmax has no effect with solver = damped");
     if (s->top && s->contact > 0)
         SCENE_ERR(given(s, "contact"), "contact has no effect with top = clamped (no free surface)");
+    if (s->precond && (s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE))
+        SCENE_ERR(given(s, "precond"), "precond has no effect with solver = %s (only the static solver is preconditioned)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
+    if (s->precond && (s->n[1] != 1 || s->contact > 0))
+        SCENE_ERR(given(s, "precond"), "precond = tangent needs plane strain without contact (ny = 1, contact = 0): its band is 3 nx ny wide");
     if (s->volumetric == LCE_FEM_VOL_ELEMENT && s->vol_element > 0)
         SCENE_ERR(given(s, "vol_element"), "vol_element has no effect with volumetric = element (all of the bulk term is per element)");
     if (given(s, "wave")) { /* amplitude, then 1 to 4 integer pairs */

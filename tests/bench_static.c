@@ -4,7 +4,8 @@
    slab from F = I with noise (long: make validate runs it with a budget), (a3) = (a) on the 3D mesh
    of scenes/default.scene. Prints: problem, solver, force evaluations, wall time, residual, E/V,
    ratios of evaluations and time to damped dynamics. Usage: bench_static [abcd] [solver ids]
-   (ids: -1 damped, -2 fire, 0 lbfgs, 1 cg, 2 fire2, 3 newton; env MEM, PRE, MAXSTEP, DTMAX set the
+   (ids: -1 damped, -2 fire, 0 lbfgs, 1 cg, 2 fire2, 3 newton, 4 lbfgs with the exact tangent
+   preconditioner (precond = 5, plane strain; its evaluations include the 76 that build it); env MEM, PRE, MAXSTEP, DTMAX set the
    static options, DAMP and DTF the damping gamma and step factor c of damped dynamics and FIRE,
    MON=n prints the residual every n iterations). Default: a, b, a3. */
 #define _POSIX_C_SOURCE 200809L
@@ -52,7 +53,8 @@ static run_t solve(lce_fem_t *fem, const lce_material_t *m, int solver, double f
     } else {
         lce_fem_static_options_t sp = lce_fem_static_options_default();
         lce_fem_static_t S;
-        sp.method = solver;
+        sp.method = solver == 4 ? LCE_FEM_STATIC_LBFGS : solver;
+        if (solver == 4) sp.precond = 5;
         if (getenv("MEM")) sp.memory = atoi(getenv("MEM"));
         if (getenv("PRE")) sp.precond = atoi(getenv("PRE"));
         if (getenv("DTMAX")) sp.fire_dtmax = atof(getenv("DTMAX"));
@@ -70,7 +72,7 @@ static run_t solve(lce_fem_t *fem, const lce_material_t *m, int solver, double f
 
 static const char *sname(int s)
 {
-    return s == -1 ? "damped" : s == -2 ? "fire" : s == 0 ? "lbfgs" : s == 1 ? "cg" : s == 2 ? "fire2" : "newton";
+    return s == -1 ? "damped" : s == -2 ? "fire" : s == 0 ? "lbfgs" : s == 1 ? "cg" : s == 2 ? "fire2" : s == 3 ? "newton" : "lbfgs-t";
 }
 
 static void row(const char *prob, int s, run_t R, const run_t *ref)
@@ -88,7 +90,7 @@ static lce_fem_mesh_options_t mesh(double Lx, double Ly, double Lz, int nx, int 
     return o;
 }
 
-static int solvers[8], nsolvers, user_solvers = 0;
+static int solvers[10], nsolvers, user_solvers = 0;
 static void set_solvers(int n, const int *list)
 {
     int q;
@@ -96,7 +98,7 @@ static void set_solvers(int n, const int *list)
     nsolvers = n;
     for (q = 0; q < n; q++) solvers[q] = list[q];
 }
-static const int all_solvers[6] = {-1, -2, 0, 3, 1, 2}, main_solvers[3] = {-1, 0, 3}, crease_solvers[4] = {-1, -2, 0, 3},
+static const int all_solvers[7] = {-1, -2, 0, 4, 3, 1, 2}, main_solvers[3] = {-1, 0, 3}, crease_solvers[5] = {-1, -2, 0, 4, 3},
                  relaxed_solvers[2] = {-1, 0};
 
 static void problem(const char *name, lce_fem_mesh_options_t o, const lce_material_t *m, const double *u0,
@@ -135,7 +137,7 @@ int main(int argc, char **argv)
         lce_fem_create(&fem, &o);
         lce_rng_seed(&rng, 4);
         lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
-        set_solvers(6, all_solvers);
+        set_solvers(7, all_solvers);
         problem("(a) flat 30x1x31 ls 2.2", o, &m, fem.u, 1e-8, 400000);
         lce_fem_free(&fem);
     }
@@ -182,7 +184,7 @@ int main(int argc, char **argv)
         printf("    2.40 state: amplitude/t = %.4f (creased if >> 0.02)\n", (mx - mn) / o.L[2]);
         m.lambda_s = 2.45;
         /* cg and fire2 take 190000 evaluations here (measured): left out */
-        set_solvers(4, crease_solvers);
+        set_solvers(5, crease_solvers);
         problem("(b) creased 2.40->2.45", o, &m, fem.u, 1e-8, 400000);
         lce_fem_free(&fem);
     }
