@@ -1,4 +1,4 @@
-/* lce.h - v0.4.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.5.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -86,8 +86,9 @@
        mesh spacing, mu_eff = mu max(lambda_s, lambda_s^-2) the stiffest shear modulus of the
        laws here, c = 0.5 by default (the undamped integrator is stable to c = 1.0 on this mesh).
      - Static solver (section 8.3b): L-BFGS on the energy, preconditioned by the homogeneous
-       slab's linearised stiffness (FFT in x, y, banded Cholesky in z); an inverted trial is a
-       rejected step; converged on the same force residual as the dynamics.
+       slab's linearised stiffness (FFT in x, y, banded Cholesky in z), or in plane strain by the
+       exact tangent at the start state (forward differences, step 1e-7 h); an inverted trial is
+       a rejected step; converged on the same force residual as the dynamics.
      - Stability (section 9): moduli by central differences of the stress (step h, error ~h^2);
        stability from the surface impedance built on an orthonormal basis of the decaying
        invariant subspace (no eigenvectors, so repeated roots are safe). Moduli below 1e-10 count
@@ -95,6 +96,9 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.5.0  The static solver's exact tangent preconditioner (precond = 5, plane strain).
+     0.4.0  Self-contact of the free top surface (8.2b); the smooth relaxed law's one-pass bulk
+            wrapper.
      0.3.2  lce_fem_surface_curvature_smooth (the surface's curvature at the pattern's scale).
      0.3.1  lce_fem_perturb_wave (seeded surface waves); the Fourier preconditioner transforms
             half the spectrum and batches its FFTs (same results, ~1.35x cheaper).
@@ -120,9 +124,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 4
+#define LCE_VERSION_MINOR 5
 #define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.4.0"
+#define LCE_VERSION_STRING "0.5.0"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -7412,7 +7416,8 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
      homogeneous P misses their stiffness, and the residual at the crease tip decays by one decade
      per ~300 evaluations; the crease stage 2.40 -> 2.45 takes ~2400-2800 evaluations (damped
      dynamics: 3596), 1075 with memory 200, ~2900 with truncated Newton. A local exact solve
-     around the crease (additive Schwarz with the Fourier global part) is the next step.
+     around the crease does not repair it (600-1600 evaluations); the exact tangent of the whole
+     slab does (119 evaluations, precond = 5: TANGENT PRECONDITIONER below, plane strain only).
    L-BFGS (Nocedal 1980; default). Two-loop recursion with `memory` pairs s = x+ - x,
      y = g+ - g, initial matrix H0 = gamma P^-1, gamma = s.y / (y.P^-1 y) of the newest pair
      (refreshed every 10th iteration with the Fourier P, every iteration otherwise). Clamped
