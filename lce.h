@@ -8212,8 +8212,9 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      2.45 (30 x 1 x 31) against 2773 for the Fourier one alone; the exact tangent of the whole
      slab took 43 (plus 76 to build it). The fold couples to the whole slab.
    WHAT. H0 = K^-1, K = -df/du at the start state of the call (the law's exact tangent with the
-     nodal bulk term, clamped nodes removed), symmetrised, shifted by s I (s = 1e-4 max K_ii,
-     doubled until positive definite) if it is not positive definite (a state past an instability).
+     nodal bulk term, clamped nodes removed), symmetrised, shifted by s I if it is not positive
+     definite (a noisy start state: s = 1e-3 to 1e-2 max K_ii measured), s from half the last
+     call's (or 1e-4 max K_ii), doubled until the Cholesky factorisation succeeds.
    HOW. Columns by forward differences (step 1e-7 min h) of lce_fem_forces, coloured: a node's
      force depends on the nodes within two cells (its tets, and the nodal J of their nodes), so
      the nodes of one colour are 5 apart along x and z (the last nx mod 5 columns get colours of
@@ -8223,7 +8224,8 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      periodic wrap; band Cholesky O(N b^2) (N = 3 nx (nz - 1)), about 0.1 s for 30 x 1 x 31.
    WHERE. Plane strain (ny = 1) only: in 3D the band is 3 nx ny wide and O(N b^2) is out of reach
      (42k x 4k^2 for 30 x 15 x 31); there, and with self-contact (whose stencil is not two cells),
-     the Fourier preconditioner is used. A resumed run rebuilds K at the resumed state, so it is
+     the Fourier preconditioner is used, and so it is when N b^2 > 2e10 (a factorisation of more
+     than ~10 s: 151 x 1 x 61 is 2.3e10). A resumed run rebuilds K at the resumed state, so it is
      not bitwise equal to an uninterrupted one (the result is the same to the tolerance). */
 static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
@@ -8255,6 +8257,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
             if (d > bw) bw = d;
         }
     }
+    if ((double)N * bw * bw > 2e10) return LCE_OK;
     LCE_FREE(st->tanL); LCE_FREE(st->tanx);
     st->tanL = L = (double *)LCE_MALLOC((size_t)N * (bw + 1) * sizeof(double));
     st->tanx = (double *)LCE_MALLOC(N * sizeof(double));
