@@ -86,8 +86,8 @@
        mesh spacing, mu_eff = mu max(lambda_s, lambda_s^-2) the stiffest shear modulus of the
        laws here, c = 0.5 by default (the undamped integrator is stable to c = 1.0 on this mesh).
      - Static solver (section 8.3b): L-BFGS on the energy, preconditioned by the homogeneous
-       slab's linearised stiffness (FFT in x, y, banded Cholesky in z), or in plane strain by the
-       exact tangent at the start state (forward differences, step 1e-7 h); an inverted trial is
+       slab's linearised stiffness (FFT in x, y, banded Cholesky in z), or by the exact tangent
+       (forward differences, step 1e-7 h; in 3D on the y-invariant fields); an inverted trial is
        a rejected step; converged on the same force residual as the dynamics.
      - Stability (section 9): moduli by central differences of the stress (step h, error ~h^2);
        stability from the surface impedance built on an orthonormal basis of the decaying
@@ -96,7 +96,8 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
-     0.5.0  The static solver's exact tangent preconditioner (precond = 5, plane strain).
+     0.5.0  The static solver's exact tangent preconditioner (precond = 5; in 3D on the
+            y-invariant fields with the Fourier one on the rest).
      0.4.0  Self-contact of the free top surface (8.2b); the smooth relaxed law's one-pass bulk
             wrapper.
      0.3.2  lce_fem_surface_curvature_smooth (the surface's curvature at the pattern's scale).
@@ -768,8 +769,8 @@ typedef struct lce_fem_solve_options {
                                 creeps while the energy no longer moves */
     long ewindow;            /* evaluations of that window, default 500 */
     int tangent;             /* LCE_FEM_STATIC only: 1 = precondition by the exact tangent stiffness
-                                (lce_fem_static_options_t precond = 5: plane strain without contact,
-                                else the Fourier one); 0 = the default */
+                                (lce_fem_static_options_t precond = 5: in 3D on the y-invariant
+                                fields; not with contact); 0 = the default (Fourier) */
     volatile int *stop;      /* non-NULL and *stop != 0: return LCE_ERR_INTERRUPTED at a step
                                 boundary (state consistent, resumable); for SIGINT handlers */
     /* monitor: called every monitor_every steps (default 100) before the update; a nonzero
@@ -802,8 +803,9 @@ typedef struct lce_fem_static_options {
                              stiffness diagonal, 0: identity; experimental: 3 Fourier with a local 3x3
                              block correction K_cur^-1/2 K_ref^1/2, 4 block Jacobi K_cur^-1 (measured on
                              the crease stage: 4705 and 2113 evaluations against 2778 for 2);
-                             5: the exact tangent stiffness at the start state, by coloured force
-                             differences, band Cholesky (plane strain, ny = 1, no contact; else 2) */
+                             5: the exact tangent stiffness, by coloured force differences, band
+                             Cholesky (plane strain; in 3D on the y-invariant fields, Fourier on
+                             the rest; no contact: then 2) */
     double max_step;      /* largest nodal displacement of one step, multiple of min(h); default 0.5 */
     int energy;           /* line search: 1 trust the energy (Wolfe), 0 forces only (secant on f.d),
                              -1 auto (default): energy first, forces only once the energy is seen to
@@ -850,7 +852,10 @@ typedef struct lce_fem_static {
     /* tangent preconditioner (precond = 5; rebuilt at each call, not saved) */
     long ntan, tanbw;               /* free dofs, band width of their tangent (0: not in use) */
     long *tanpos;                   /* dof -> row (-1: fixed), 3 nnodes */
-    double *tanL, *tanx;            /* band Cholesky factor, ntan x (tanbw + 1); work, ntan */
+    double *tanL, *tanx, *tanw;     /* band Cholesky factor, ntan x (tanbw + 1); work, ntan and n3 */
+    double *tanu;                   /* the state the tangent was built at (n3) */
+    double tanshift0;               /* the shift its Cholesky search started from */
+    int tan_resume;                 /* unpacked: rebuild from tanu, tanshift0 (not counted) */
     double tanshift;                /* diagonal shift that made it positive definite (0 if none) */
     double *factors;                /* band factors of all modes (or NULL: factored per application) */
     int blocks;                     /* 1: T in use (Fourier) or K_cur^-1 (block Jacobi, no Fourier) */
@@ -7417,7 +7422,7 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
      per ~300 evaluations; the crease stage 2.40 -> 2.45 takes ~2400-2800 evaluations (damped
      dynamics: 3596), 1075 with memory 200, ~2900 with truncated Newton. A local exact solve
      around the crease does not repair it (600-1600 evaluations); the exact tangent of the whole
-     slab does (119 evaluations, precond = 5: TANGENT PRECONDITIONER below, plane strain only).
+     slab does (119 evaluations, precond = 5: TANGENT PRECONDITIONER below).
    L-BFGS (Nocedal 1980; default). Two-loop recursion with `memory` pairs s = x+ - x,
      y = g+ - g, initial matrix H0 = gamma P^-1, gamma = s.y / (y.P^-1 y) of the newest pair
      (refreshed every 10th iteration with the Fourier P, every iteration otherwise). Clamped
@@ -7492,6 +7497,7 @@ LCEDEF void lce_fem_static_reset(lce_fem_static_t *st)
     st->nsamp = 0; st->samp_stride = 1;
     st->best_fres = -1;
     st->e_mark = 0; st->ev_mark = -1;
+    st->tan_resume = 0;
     if (st->d) memset(st->d, 0, st->n3 * sizeof(double));
 }
 
@@ -7502,7 +7508,7 @@ LCEDEF void lce_fem_static_free(lce_fem_static_t *st)
     LCE_FREE(st->dinv); LCE_FREE(st->xt); LCE_FREE(st->gt); LCE_FREE(st->work);
     LCE_FREE(st->twx); LCE_FREE(st->twy); LCE_FREE(st->hre); LCE_FREE(st->him); LCE_FREE(st->line); LCE_FREE(st->blue[0]); LCE_FREE(st->blue[1]);
     LCE_FREE(st->band); LCE_FREE(st->rhs); LCE_FREE(st->T); LCE_FREE(st->factors);
-    LCE_FREE(st->tanpos); LCE_FREE(st->tanL); LCE_FREE(st->tanx);
+    LCE_FREE(st->tanpos); LCE_FREE(st->tanL); LCE_FREE(st->tanx); LCE_FREE(st->tanw); LCE_FREE(st->tanu);
     memset(st, 0, sizeof *st);
 }
 
@@ -8211,78 +8217,110 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      inverse, or put in its place there, took 600-1600 evaluations on the crease stage 2.40 ->
      2.45 (30 x 1 x 31) against 2773 for the Fourier one alone; the exact tangent of the whole
      slab took 43 (plus 76 to build it). The fold couples to the whole slab.
-   WHAT. H0 = K^-1, K = -df/du at the start state of the call (the law's exact tangent with the
-     nodal bulk term, clamped nodes removed), symmetrised, shifted by s I if it is not positive
-     definite (a noisy start state: s = 1e-3 to 1e-2 max K_ii measured), s from half the last
-     call's (or 1e-4 max K_ii), doubled until the Cholesky factorisation succeeds.
+   WHAT. Plane strain (ny = 1): H0 = K^-1, K = -df/du (the law's exact tangent with the nodal bulk
+     term, clamped nodes removed). 3D: the tangent on the fields that do not vary along y, the
+     Galerkin coarse space S (S copies an (x, z) field to every y): H0 = S (S^T K S)^-1 S^T + Q P^-1 Q,
+     P the Fourier preconditioner, Q = I - S S^T / ny the removal of the mean over y. The two
+     parts act on complementary subspaces, so H0 is symmetric positive definite. A crease along y
+     (n0 = x: make run, the paper's slab) lives in the coarse space, the rest of the slab in the
+     Fourier part. S^T K S is symmetrised and shifted by s I if it is not positive definite (a
+     noisy start state: s = 1e-3 to 1e-2 max K_ii measured; s from half the last build's, or 1e-4
+     max K_ii, doubled until the Cholesky factorisation succeeds).
+   WHEN. Built at the start of each call, rebuilt when a node has moved more than h/4 from where
+     it was built (checked every 25 iterations: a crease nucleating within the stage).
    HOW. Columns by forward differences (step 1e-7 min h) of lce_fem_forces, coloured: a node's
      force depends on the nodes within two cells (its tets, and the nodal J of their nodes), so
-     the nodes of one colour are 5 apart along x and z (the last nx mod 5 columns get colours of
-     their own, so the periodic wrap keeps them apart) and one evaluation gives all their
-     columns: (5 + nx mod 5) x 5 x 3 evaluations plus one, counted in the evaluations. Rows in
-     natural order (node i + nx k): band width 3 (2 nx + 2) + 2, or up to 3 (3 nx) with the
-     periodic wrap; band Cholesky O(N b^2) (N = 3 nx (nz - 1)), about 0.1 s for 30 x 1 x 31.
-   WHERE. Plane strain (ny = 1) only: in 3D the band is 3 nx ny wide and O(N b^2) is out of reach
-     (42k x 4k^2 for 30 x 15 x 31); there, and with self-contact (whose stencil is not two cells),
-     the Fourier preconditioner is used, and so it is when N b^2 > 2e10 (a factorisation of more
-     than ~10 s: 151 x 1 x 61 is 2.3e10). A resumed run rebuilds K at the resumed state, so it is
-     not bitwise equal to an uninterrupted one (the result is the same to the tolerance). */
+     the (x, z) nodes of one colour are 5 apart along x and z (the last nx mod 5 columns get
+     colours of their own, so the periodic wrap keeps them apart), perturbed at every y together,
+     the forces summed over y, and one evaluation gives all their columns: (5 + nx mod 5) x 5 x 3
+     evaluations plus one, counted in the evaluations (and in fem->steps). Rows layer by layer,
+     each layer's ring folded, band width 3 (2 nx + 5); band Cholesky O(N b^2), N = 3 nx (nz - 1):
+     0.1 s for nx = 30, ~6 s for the paper's 151; none when N b^2 > 2e10 (then Fourier alone).
+     Not with self-contact (its coupling is not within two cells).
+   RESUME. The packed state holds the state the tangent was built at and its shift's start, so a
+     resumed call rebuilds the same K (not counted again) and equals the unbroken run bitwise.
+   COST. One application: two band solves (4 N b flops), the Fourier preconditioner on Q r, the
+     y sums. Measured on make run's scene (30 x 15 x 31, one thread): 12,600 evaluations and 60 s
+     against 40,578 and 88 s with the Fourier one and damped dynamics on the creased stages;
+     every stage's E/V equal to 12 digits. */
 static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
+    /* a resumed call rebuilds the tangent exactly where the interrupted one had built it */
+    const double *u = st->tan_resume ? st->tanu : fem->u;
     long nn = fem->nnodes, n3 = 3 * nn, a, N = 0, bw = 0, i, r, c, j;
     int nx = fem->nx, nz = fem->nz, cx = 5 + nx % 5, ci, ck, q, tries;
     double *f0 = NULL, *f1 = NULL, *up = NULL, *L, E, eps, dmax = 0, shift = 0;
     double hmin = fmin(fmin(fem->h[0], fem->h[1]), fem->h[2]);
     lce_result res = LCE_OK;
+    int ny = fem->ny, jj;
+    long n2 = (long)nx * nz;   /* the (x, z) lattice: the nodes of the j = 0 plane */
     st->ntan = 0;
-    if (fem->ny != 1 || fem->contact > 0) return LCE_OK;
-    if (!st->tanpos) { st->tanpos = (long *)LCE_MALLOC(n3 * sizeof(long)); if (!st->tanpos) return LCE_ERR_NOMEM; }
+    if (fem->contact > 0) return LCE_OK;
+    if (!st->tanpos) { st->tanpos = (long *)LCE_MALLOC(3 * n2 * sizeof(long)); if (!st->tanpos) return LCE_ERR_NOMEM; }
     /* rows layer by layer, each layer's ring folded (0, nx-1, 1, nx-2, ...) so that periodic
-       neighbours are near: band width 3 (2 nx + 5) instead of up to 3 (3 nx) */
+       neighbours are near: band width 3 (2 nx + 5) instead of up to 3 (3 nx). tanpos is indexed
+       by the (x, z) node i + nx k (the plane j = 0; with ny = 1 the node itself) */
     for (a = 0; a < nz; a++) for (i = 0; i < nx; i++) {
-        long nd = lce_fem_node(fem, (int)(i % 2 ? nx - 1 - i / 2 : i / 2), 0, (int)a);
-        for (q = 0; q < 3; q++) st->tanpos[3 * nd + q] = lce_fem_node_fixed(fem, nd) ? -1 : N++;
+        long ii = i % 2 ? nx - 1 - i / 2 : i / 2, a2 = ii + nx * a;
+        int fixed = lce_fem_node_fixed(fem, lce_fem_node(fem, (int)ii, 0, (int)a));
+        for (q = 0; q < 3; q++) st->tanpos[3 * a2 + q] = fixed ? -1 : N++;
     }
     if (N == 0) return LCE_OK;
     /* band width over the coupled pairs (a, b within two cells, wrapped in x) */
-    for (a = 0; a < nn; a++) {
+    for (a = 0; a < n2; a++) {
         int ii = (int)(a % nx), kk = (int)(a / nx), di, dk;
         if (st->tanpos[3 * a] < 0) continue;
         for (dk = -2; dk <= 2; dk++) for (di = -2; di <= 2; di++) {
             long b, d;
             if (kk + dk < 0 || kk + dk >= nz) continue;
-            b = lce_fem_node(fem, ii + di, 0, kk + dk);
+            b = ((ii + di) % nx + nx) % nx + (long)nx * (kk + dk);
             if (st->tanpos[3 * b] < 0) continue;
             d = labs(st->tanpos[3 * b] - st->tanpos[3 * a]) + 2;
             if (d > bw) bw = d;
         }
     }
     if ((double)N * bw * bw > 2e10) return LCE_OK;
-    LCE_FREE(st->tanL); LCE_FREE(st->tanx);
+    LCE_FREE(st->tanL); LCE_FREE(st->tanx); LCE_FREE(st->tanw);
     st->tanL = L = (double *)LCE_MALLOC((size_t)N * (bw + 1) * sizeof(double));
     st->tanx = (double *)LCE_MALLOC(N * sizeof(double));
+    st->tanw = ny > 1 ? (double *)LCE_MALLOC(n3 * sizeof(double)) : NULL;
+    if (ny > 1 && !st->tanw) { res = LCE_ERR_NOMEM; goto out; }
+    if (ny > 1 && !st->fourier) goto out;  /* the rest needs the Fourier preconditioner */
     f0 = (double *)LCE_MALLOC(n3 * sizeof(double)); f1 = (double *)LCE_MALLOC(n3 * sizeof(double));
     up = (double *)LCE_MALLOC(n3 * sizeof(double));
     if (!L || !st->tanx || !f0 || !f1 || !up) { res = LCE_ERR_NOMEM; goto out; }
     memset(L, 0, (size_t)N * (bw + 1) * sizeof(double));
-    res = lce_fem_forces(fem, m, fem->u, f0, &E);
+    res = lce_fem_forces(fem, m, u, f0, &E);
     (*evals)++;
     if (res != LCE_OK) goto out;
     eps = 1e-7 * hmin;
     for (ck = 0; ck < 5; ck++) for (ci = 0; ci < cx; ci++) for (q = 0; q < 3; q++) {
         int any = 0;
-        memcpy(up, fem->u, n3 * sizeof(double));
-        for (a = 0; a < nn; a++) {
+        memcpy(up, u, n3 * sizeof(double));
+        for (a = 0; a < n2; a++) {
             int ii = (int)(a % nx), kk = (int)(a / nx);
             int col = ii < nx - nx % 5 ? ii % 5 : 5 + ii - (nx - nx % 5);
             if (st->tanpos[3 * a] < 0 || col != ci || kk % 5 != ck) continue;
-            up[3 * a + q] += eps; any = 1;
+            for (jj = 0; jj < ny; jj++) up[3 * lce_fem_node(fem, ii, jj, kk) + q] += eps;  /* S e: every y */
+            any = 1;
         }
         if (!any) continue;
         res = lce_fem_forces(fem, m, up, f1, &E);
         (*evals)++;
         if (res != LCE_OK) goto out;
-        for (a = 0; a < nn; a++) {
+        if (ny > 1)   /* S^T f: the forces summed over y, into the plane j = 0 */
+            for (a = 0; a < n2; a++) {
+                int ii = (int)(a % nx), kk = (int)(a / nx), qq;
+                for (qq = 0; qq < 3; qq++) {
+                    double s0 = 0, s1 = 0;
+                    for (jj = 0; jj < ny; jj++) {
+                        long nd = lce_fem_node(fem, ii, jj, kk);
+                        s0 += f0[3 * nd + qq]; s1 += f1[3 * nd + qq];
+                    }
+                    up[3 * a + qq] = s1 - s0;   /* up reused: S^T (f1 - f0) */
+                }
+            }
+        for (a = 0; a < n2; a++) {
             int ii = (int)(a % nx), kk = (int)(a / nx), di, dk, qq;
             if (st->tanpos[3 * a] < 0) continue;
             for (dk = -2; dk <= 2; dk++) for (di = -2; di <= 2; di++) {
@@ -8291,10 +8329,11 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
                 if (k2 < 0 || k2 >= nz || k2 % 5 != ck) continue;
                 col = i2 < nx - nx % 5 ? i2 % 5 : 5 + i2 - (nx - nx % 5);
                 if (col != ci) continue;
-                b = lce_fem_node(fem, i2, 0, k2);
+                b = i2 + (long)nx * k2;
                 if ((c = st->tanpos[3 * b + q]) < 0) continue;
                 for (qq = 0; qq < 3; qq++) {
-                    double v = -0.5 * (f1[3 * a + qq] - f0[3 * a + qq]) / eps;  /* half of K_rc */
+                    double df = ny > 1 ? up[3 * a + qq] : f1[3 * a + qq] - f0[3 * a + qq];
+                    double v = -0.5 * df / eps;  /* half of K_rc */
                     r = st->tanpos[3 * a + qq];
                     if (r == c) v *= 2;  /* the diagonal is measured once */
                     if (r >= c) L[r * (bw + 1) + (r - c)] += v; else L[c * (bw + 1) + (c - r)] += v;
@@ -8310,7 +8349,8 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
         if (!K) { res = LCE_ERR_NOMEM; goto out; }
         memcpy(K, L, (size_t)N * (bw + 1) * sizeof(double));
         /* start from half the shift the last call needed (stages of a ramp need similar ones) */
-        shift = st->tanshift > 0 ? 0.5 * st->tanshift : 0;
+        shift = st->tan_resume ? st->tanshift0 : st->tanshift > 0 ? 0.5 * st->tanshift : 0;
+        st->tanshift0 = shift;
         for (tries = 0; tries < 60; tries++) {
             int ok = 1;
             if (tries || shift > 0) { memcpy(L, K, (size_t)N * (bw + 1) * sizeof(double)); for (i = 0; i < N; i++) L[i * (bw + 1)] += shift; }
@@ -8332,29 +8372,88 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
         LCE_FREE(K);
         if (tries == 60) goto out;  /* not positive definite even shifted: Fourier instead */
     }
+    if (!st->tanu && !(st->tanu = (double *)LCE_MALLOC(n3 * sizeof(double)))) { res = LCE_ERR_NOMEM; goto out; }
+    if (u != st->tanu) memcpy(st->tanu, u, n3 * sizeof(double));
     st->ntan = N; st->tanbw = bw; st->tanshift = shift;
 out:
+    if (st->tan_resume) *evals = 0;   /* counted by the interrupted call already */
+    st->tan_resume = 0;
     LCE_FREE(f0); LCE_FREE(f1); LCE_FREE(up);
     return res;
 }
 
-static void lce__fst_tangent_apply(const lce_fem_static_t *st, const double *in, double *out)
+/* the tangent is stale once a node moved more than h/4 from where it was built (a crease
+   nucleating in the stage: 4353 -> 2353 evaluations on make run's 2.35 stage) */
+static int lce__fst_tangent_stale(const lce_fem_static_t *st, const lce_fem_t *fem, double hmin)
 {
-    long N = st->ntan, bw = st->tanbw, r, j, i, n3 = st->n3;
+    long i;
+    for (i = 0; i < st->n3; i++) if (fabs(fem->u[i] - st->tanu[i]) > 0.25 * hmin) return 1;
+    return 0;
+}
+
+static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *rin, double *z);
+/* ny = 1: out = K^-1 in. ny > 1: the y-invariant fields S (S^T K S)^-1 S^T in (S copies an
+   (x, z) field to every y), plus the Fourier inverse on the rest, Q P^-1 Q in with Q the
+   projection that removes the mean over y: the two act on complementary subspaces, so their sum
+   is symmetric positive definite */
+static void lce__fst_tangent_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *in, double *out)
+{
+    long N = st->ntan, bw = st->tanbw, r, j, n3 = st->n3, a2, n2 = (long)fem->nx * fem->nz;
+    long nx = fem->nx, ny = fem->ny, sj = 3 * nx;   /* node (i, j, k) = i + nx j + nx ny k */
+    int q, jj;
     const double *L = st->tanL;
     double *x = st->tanx;
-    for (i = 0; i < n3; i++) if (st->tanpos[i] >= 0) x[st->tanpos[i]] = in[i];
+    for (a2 = 0; a2 < n2; a2++) {
+        const double *v = in + 3 * (a2 % nx + nx * ny * (a2 / nx));
+        for (q = 0; q < 3; q++) {
+            long p = st->tanpos[3 * a2 + q];
+            double sum = 0;
+            if (p < 0) continue;
+            for (jj = 0; jj < ny; jj++) sum += v[sj * jj + q];
+            x[p] = sum;
+        }
+    }
     for (r = 0; r < N; r++) {
+        const double *Lr = L + r * (bw + 1);
         double v = x[r];
-        for (j = (r - bw > 0 ? r - bw : 0); j < r; j++) v -= L[r * (bw + 1) + (r - j)] * x[j];
-        x[r] = v / L[r * (bw + 1)];
+        for (j = (r - bw > 0 ? r - bw : 0); j < r; j++) v -= Lr[r - j] * x[j];
+        x[r] = v / Lr[0];
     }
-    for (r = N - 1; r >= 0; r--) {
-        double v = x[r];
-        for (j = r + 1; j < N && j <= r + bw; j++) v -= L[j * (bw + 1) + (j - r)] * x[j];
-        x[r] = v / L[r * (bw + 1)];
+    for (r = N - 1; r >= 0; r--) {   /* L^T x = y by columns of L^T: the rows of L, contiguous */
+        const double *Lr = L + r * (bw + 1);
+        double xr = x[r] / Lr[0];
+        long j0 = r - bw > 0 ? r - bw : 0;
+        x[r] = xr;
+        for (j = j0; j < r; j++) x[j] -= Lr[r - j] * xr;
     }
-    for (i = 0; i < n3; i++) out[i] = st->tanpos[i] >= 0 ? x[st->tanpos[i]] : 0.0;
+    if (ny == 1) {
+        for (j = 0; j < n3; j++) out[j] = st->tanpos[j] >= 0 ? x[st->tanpos[j]] : 0.0;
+        return;
+    }
+    {
+        double *w = st->tanw;
+        memcpy(w, in, n3 * sizeof(double));
+        for (a2 = 0; a2 < n2; a2++) {   /* Q in */
+            double *v = w + 3 * (a2 % nx + nx * ny * (a2 / nx));
+            for (q = 0; q < 3; q++) {
+                double mean = 0;
+                for (jj = 0; jj < ny; jj++) mean += v[sj * jj + q];
+                mean /= (double)ny;
+                for (jj = 0; jj < ny; jj++) v[sj * jj + q] -= mean;
+            }
+        }
+        lce__fst_fourier_apply(st, fem, w, out);
+        for (a2 = 0; a2 < n2; a2++) {   /* Q P^-1 Q in + S x */
+            double *v = out + 3 * (a2 % nx + nx * ny * (a2 / nx));
+            for (q = 0; q < 3; q++) {
+                long p = st->tanpos[3 * a2 + q];
+                double mean = 0, cx = p >= 0 ? x[p] : 0.0;
+                for (jj = 0; jj < ny; jj++) mean += v[sj * jj + q];
+                mean /= (double)ny;
+                for (jj = 0; jj < ny; jj++) v[sj * jj + q] = p >= 0 ? v[sj * jj + q] - mean + cx : 0.0;
+            }
+        }
+    }
 }
 
 /* out = P^-1 in (out may alias in only for the diagonal preconditioners) */
@@ -8386,7 +8485,7 @@ static void lce__fst_prec(lce_fem_static_t *st, const lce_fem_t *fem, const doub
             double o2 = T[6] * v[0] + T[7] * v[1] + T[8] * v[2];
             out[3 * a] = o0 * st->dinv[3 * a]; out[3 * a + 1] = o1 * st->dinv[3 * a]; out[3 * a + 2] = o2 * st->dinv[3 * a];
         }
-    } else if (st->ntan > 0) lce__fst_tangent_apply(st, in, out);
+    } else if (st->ntan > 0) lce__fst_tangent_apply(st, fem, in, out);
     else if (st->fourier) lce__fst_fourier_apply(st, fem, in, out);
     else for (i = 0; i < st->n3; i++) out[i] = st->dinv[i] * in[i];
 }
@@ -8798,6 +8897,12 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
             if (rf != LCE_OK) { r = rf; break; }
             continue;
         }
+        if (st->ntan > 0 && st->iter % 25 == 0 && lce__fst_tangent_stale(st, fem, hmin)) {
+            long ev = 0;   /* the state moved away from the tangent's: rebuild it here */
+            rf = lce__fst_tangent_setup(st, fem, m, &ev);
+            st->evals += ev; fem->steps += ev;
+            if (rf != LCE_OK) { r = rf; break; }
+        }
         rf = lce__fst_search_dir(st, fem, m, scale, hmin, &dphi0);
         if (rf != LCE_OK) { r = rf; break; }
         rf = lce__fst_line_search(st, fem, m, &so, hmin, dphi0, &a, &Et, &accepted);
@@ -8830,7 +8935,7 @@ LCEDEF long lce_fem_static_pack_size(const lce_fem_static_t *st, int memory)
 {
     long n = LCE__FST_NHEAD + 128 + 2 * st->n3;
     if (memory) n += 2 * (long)st->memory * st->n3 + st->memory;
-    return n;
+    return n + 2 + (st->ntan > 0 ? st->n3 : 0);   /* the tangent: flag, its shift's start, its state */
 }
 
 LCEDEF void lce_fem_static_pack(const lce_fem_static_t *st, int memory, double *b)
@@ -8852,17 +8957,25 @@ LCEDEF void lce_fem_static_pack(const lce_fem_static_t *st, int memory, double *
         memcpy(b + k, st->Y, (size_t)st->memory * n3 * sizeof(double)); k += st->memory * n3;
         memcpy(b + k, st->rho, st->memory * sizeof(double)); k += st->memory;
     }
+    b[k++] = st->ntan > 0; b[k++] = st->tanshift0;
+    if (st->ntan > 0) memcpy(b + k, st->tanu, n3 * sizeof(double));
 }
 
 LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, long n)
 {
     long k = 0, n3 = st->n3, i;
-    int memory, old;
+    int memory, old, tan;
     if (n < LCE__FST_NHEAD - 2 + 128 + 2 * n3 || b[0] != (double)n3 || b[1] != st->memory || b[2] != st->method)
         return LCE_ERR_FORMAT;
     memory = b[3] != 0;
-    old = n == lce_fem_static_pack_size(st, memory) - 2;  /* written before the etol window */
-    if (n != lce_fem_static_pack_size(st, memory) && !old) return LCE_ERR_FORMAT;
+    {
+        /* sizes: base - 2 (written before the etol window), base (before the tangent), base + 2
+           (no tangent), base + 2 + n3 (with the tangent's state) */
+        long base = LCE__FST_NHEAD + 128 + 2 * n3 + (memory ? 2 * (long)st->memory * n3 + st->memory : 0);
+        old = n == base - 2;
+        tan = n == base + 2 + n3 ? 2 : n == base + 2 ? 1 : 0;
+        if (!old && n != base && !tan) return LCE_ERR_FORMAT;
+    }
     k = 4;
     st->npairs = (long)b[k++]; st->head = (long)b[k++]; st->iter = (long)b[k++];
     st->have_g = (int)b[k++]; st->force_mode = (int)b[k++]; st->E = b[k++]; st->gamma = b[k++];
@@ -8881,6 +8994,13 @@ LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, l
         memcpy(st->rho, b + k, st->memory * sizeof(double)); k += st->memory;
     } else {
         st->npairs = 0; st->head = 0; st->gamma = 1.0;
+    }
+    st->tan_resume = 0;
+    if (tan == 2 && b[k] == 1) {   /* the next call rebuilds the tangent where it was built */
+        if (!st->tanu && !(st->tanu = (double *)LCE_MALLOC(n3 * sizeof(double)))) return LCE_ERR_NOMEM;
+        st->tanshift0 = b[k + 1];
+        memcpy(st->tanu, b + k + 2, n3 * sizeof(double));
+        st->tan_resume = 1;
     }
     return LCE_OK;
 }

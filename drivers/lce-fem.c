@@ -635,10 +635,9 @@ static int run_stages(run *R, int mid)
                homogeneous slab's), where damped dynamics is as good (make bench: bench_static).
                With self-contact the static solver throughout: damped dynamics chatters on the
                contacts of a fold (residual stuck near 1e-2 on 60 x 1 x 61, docs/VALIDATION.md).
-               With precond = tangent static throughout: on a creased plane-strain stage it takes
-               30x fewer evaluations than damped dynamics (make bench) */
-            /* precond = tangent on stages that start patterned; the Fourier one is better on flat ones */
-            R->tangent = R->sc.precond && amplitude_over_t(R, R->hbuf) > R->sc.pattern_threshold;
+               With precond = tangent static throughout: on a creased stage it takes 4-30x fewer
+               evaluations than damped dynamics (make bench, docs/VALIDATION.md) */
+            R->tangent = R->sc.precond;
             R->method = R->sc.solver != SOLVER_AUTO ? R->sc.solver
                         : (amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold || R->fem.contact > 0 || R->sc.precond) ? LCE_FEM_STATIC
                                                                                                     : LCE_FEM_DAMPED;

@@ -128,7 +128,7 @@ static const key_t keys[] = {
     K("damping", damping, T_DBL, "auto", NULL, 0, BIG, 0, ch_auto, "gamma [1/time] of damped dynamics; auto = 2 omega_1 (critical, slowest mode)"),
     K("ftol", ftol, T_DBL, "1e-6", NULL, 0, 1, OPEN_LO, NULL, "converged when max nodal force / (mu hbar^2) < ftol (1e-8 near an instability)"),
     K("ketol", ketol, T_DBL, "1e-14", NULL, 0, 1, OPEN_LO, NULL, "... and kinetic energy / (mu V) < ketol"),
-    K("precond", precond, T_ENUM, "fourier", NULL, 0, 0, 0, ch_precond, "static solver: fourier (the flat slab's stiffness) or tangent (on stages that start patterned: the exact tangent at the start; plane strain, ny = 1, no contact; auto then stays static; a resume rebuilds it, not bitwise)"),
+    K("precond", precond, T_ENUM, "fourier", NULL, 0, 0, 0, ch_precond, "static solver: fourier (the flat slab's stiffness) or tangent (the exact tangent, in 3D on the y-invariant fields and Fourier on the rest; rebuilt when the state moves; not with contact; auto then stays static)"),
     K("etol", etol, T_DBL, "0", NULL, 0, 1, 0, NULL, "static: also converged when E fell by < etol |E| over etol_window evaluations (0 = off; relaxed laws at f = 1)"),
     K("etol_window", etol_window, T_LONG, "500", NULL, 1, 1e9, 0, NULL, "evaluations of the etol window"),
     K("max_steps", max_steps, T_LONG, "200000", NULL, 1, 1000000000, 0, NULL, "step limit per stage (then the stage is logged as not converged)"),
@@ -368,8 +368,8 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
         SCENE_ERR(given(s, "contact"), "contact has no effect with top = clamped (no free surface)");
     if (s->precond && (s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE))
         SCENE_ERR(given(s, "precond"), "precond has no effect with solver = %s (only the static solver is preconditioned)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
-    if (s->precond && (s->n[1] != 1 || s->contact > 0))
-        SCENE_ERR(given(s, "precond"), "precond = tangent needs plane strain without contact (ny = 1, contact = 0): its band is 3 nx ny wide");
+    if (s->precond && s->contact > 0)
+        SCENE_ERR(given(s, "precond"), "precond = tangent does not combine with contact (the contacts' coupling is not local)");
     if (s->volumetric == LCE_FEM_VOL_ELEMENT && s->vol_element > 0)
         SCENE_ERR(given(s, "vol_element"), "vol_element has no effect with volumetric = element (all of the bulk term is per element)");
     if (given(s, "wave")) { /* amplitude, then 1 to 4 integer pairs */

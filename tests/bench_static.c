@@ -2,12 +2,12 @@
    (a) a flat NH-spont slab at lambda_s = 2.2 from the reference state, (b) a creased slab (the
    2.45 stage from the 2.40 creased state), (c) the relaxed law R2 at f = 1 on a 2t x 2t x t
    slab from F = I with noise (long: make validate runs it with a budget), (a3) = (a) on the 3D mesh
-   of scenes/default.scene. Prints: problem, solver, force evaluations, wall time, residual, E/V,
+   of scenes/default.scene, (e) = (b) on that 3D mesh (b3). Prints: problem, solver, force evaluations, wall time, residual, E/V,
    ratios of evaluations and time to damped dynamics. Usage: bench_static [abcd] [solver ids]
    (ids: -1 damped, -2 fire, 0 lbfgs, 1 cg, 2 fire2, 3 newton, 4 lbfgs with the exact tangent
    preconditioner (precond = 5, plane strain; its evaluations include the 76 that build it); env MEM, PRE, MAXSTEP, DTMAX set the
    static options, DAMP and DTF the damping gamma and step factor c of damped dynamics and FIRE,
-   MON=n prints the residual every n iterations). Default: a, b, a3. */
+   MON=n prints the residual every n iterations). Default: a, b, a3, b3. */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "lce.h"
@@ -99,7 +99,7 @@ static void set_solvers(int n, const int *list)
     for (q = 0; q < n; q++) solvers[q] = list[q];
 }
 static const int all_solvers[7] = {-1, -2, 0, 4, 3, 1, 2}, main_solvers[3] = {-1, 0, 3}, crease_solvers[5] = {-1, -2, 0, 4, 3},
-                 relaxed_solvers[2] = {-1, 0};
+                 relaxed_solvers[2] = {-1, 0}, crease3_solvers[3] = {-1, 0, 4};
 
 static void problem(const char *name, lce_fem_mesh_options_t o, const lce_material_t *m, const double *u0,
                     double ftol, long budget)
@@ -120,7 +120,7 @@ static void problem(const char *name, lce_fem_mesh_options_t o, const lce_materi
 int main(int argc, char **argv)
 {
     int a;
-    const char *which = argc > 1 ? argv[1] : "abd";
+    const char *which = argc > 1 ? argv[1] : "abde";
     if (argc > 2) { nsolvers = 0; user_solvers = 1; for (a = 2; a < argc && a < 10; a++) solvers[nsolvers++] = atoi(argv[a]); }
     printf("static equilibrium: force evaluations (line-search trials and Hessian products included) and wall time\n"
            "to the residual max|f|/(mu hbar^2) < ftol; ratios are damped dynamics / solver. Solvers: damped and fire\n"
@@ -186,6 +186,38 @@ int main(int argc, char **argv)
         /* cg and fire2 take 190000 evaluations here (measured): left out */
         set_solvers(5, crease_solvers);
         problem("(b) creased 2.40->2.45", o, &m, fem.u, 1e-8, 400000);
+        lce_fem_free(&fem);
+    }
+    if (strchr(which, 'e')) {
+        /* (b) on the 3D mesh of scenes/default.scene: the 2.45 stage from the 2.40 crease (a line
+           along y; prepared by the tangent-preconditioned solver, cached in build/) */
+        lce_fem_mesh_options_t o = mesh(0.1, 0.05, 0.1, 30, 15, 31);
+        lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
+        lce_fem_t fem;
+        const char *ck = "build/bench_static_e240.ckpt";
+        double hg[30 * 15], mn = 1e300, mx = -1e300;
+        int i;
+        m.bulk = 100;
+        lce_fem_create(&fem, &o);
+        if (lce_fem_load(&fem, ck, NULL, 0, NULL) != LCE_OK) {
+            lce_rng_t rng;
+            run_t R;
+            lce_rng_seed(&rng, 4);
+            lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
+            m.lambda_s = 2.45;
+            R = solve(&fem, &m, 4, 1e-6, 40000);
+            row("    prep: lbfgs-t at 2.45", 4, R, NULL);
+            m.lambda_s = 2.40;
+            R = solve(&fem, &m, 4, 1e-10, 100000);
+            row("    prep: lbfgs-t at 2.40", 4, R, NULL);
+            lce_fem_save(&fem, ck, NULL, 0);
+        }
+        lce_fem_height(&fem, hg);
+        for (i = 0; i < fem.nx * fem.ny; i++) { if (hg[i] < mn) mn = hg[i]; if (hg[i] > mx) mx = hg[i]; }
+        printf("    2.40 state: amplitude/t = %.4f (creased if >> 0.02)\n", (mx - mn) / o.L[2]);
+        m.lambda_s = 2.45;
+        set_solvers(3, crease3_solvers);
+        problem("(b3) creased 30x15x31", o, &m, fem.u, 1e-8, 400000);
         lce_fem_free(&fem);
     }
     if (strchr(which, 'c')) {

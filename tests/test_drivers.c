@@ -72,13 +72,14 @@ static void test_resume(void)
     char text[4096];
     const char *ramp = "ramp = lambda_s\nramp_from = 1.2\nramp_to = 1.8\nramp_step = 0.3\nheight = 0\nsvg = 0\n";
     int k;
-    for (k = 0; k < 2; k++) {
-        /* k = 0: stages converge; k = 1: every stage ends at max_steps, the interrupted one too */
-        const char *lim = k ? "ftol = 1e-12\nmax_steps = 300\n" : "ftol = 1e-9\n";
+    for (k = 0; k < 3; k++) {
+        /* k = 0: stages converge; k = 1: every stage ends at max_steps, the interrupted one too;
+           k = 2: the tangent preconditioner, interrupted after its build (76 evaluations) */
+        const char *lim = k == 2 ? "ftol = 1e-9\nprecond = tangent\n" : k ? "ftol = 1e-12\nmax_steps = 300\n" : "ftol = 1e-9\n";
         int rc;
         snprintf(text, sizeof text, "%s%s%sout = a%d\n", BASE, ramp, lim, k);
         drv_put("a.scene", text, -1);
-        snprintf(text, sizeof text, "%s%s%sout = b%d\nstop_after = %d\n", BASE, ramp, lim, k, k ? 450 : 60);
+        snprintf(text, sizeof text, "%s%s%sout = b%d\nstop_after = %d\n", BASE, ramp, lim, k, k == 2 ? 120 : k ? 450 : 60);
         drv_put("b.scene", text, -1);
         rc = drv_run("$B/lce-fem a.scene");
         CHECK_MSG(rc == 0, "uninterrupted run: exit %d", rc);
@@ -93,7 +94,7 @@ static void test_resume(void)
         {
             char bn[64];
             snprintf(bn, sizeof bn, "b%d_summary.txt", k);
-            summaries_equal(text, bn, k ? "stage at max_steps" : "converging stages");
+            summaries_equal(text, bn, k == 2 ? "tangent preconditioner" : k ? "stage at max_steps" : "converging stages");
         }
     }
 }
@@ -189,7 +190,7 @@ int main(void)
     scene(1, "s.scene:10: contact has no effect with top = clamped", "top = clamped\ncontact = 0.5\n");
     scene(1, "s.scene:9: contact = '-1'", "contact = -1\n");
     scene(1, "s.scene:9: precond has no effect with solver = damped", "precond = tangent\nsolver = damped\n");
-    scene(1, "s.scene:10: precond = tangent needs plane strain", "contact = 0.5\nprecond = tangent\n");
+    scene(1, "s.scene:10: precond = tangent does not combine with contact", "contact = 0.5\nprecond = tangent\n");
     scene(1, "s.scene:9: precond = 'newton'", "precond = newton\n");
     scene(1, "give lambda_s or ramp_from", "lambda_s = 1.1\nramp = lambda_s\nramp_from = 1.2\nramp_to = 1.5\n");
     {

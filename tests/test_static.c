@@ -449,46 +449,52 @@ static void test_etol(void)
     lce_fem_free(&fem);
 }
 
-/* tangent preconditioner (precond = 5): the coloured, banded K equals the force differences
-   along random directions (so no column landed in the wrong place and the diagonal is whole),
-   the minimisation reaches the Fourier route's energy with the build counted, and a 3D mesh
-   (no tangent) gives the Fourier route's iterates bitwise */
+/* tangent preconditioner (precond = 5): the coloured, banded K (ny > 1: S^T K S, S copying an
+   (x, z) field to every y) equals the force differences along random directions (so no column
+   landed in the wrong place and the diagonal is whole); the minimisation reaches the Fourier
+   route's energy with the build counted; interrupted after the build, packed and resumed it is
+   bitwise the uninterrupted run with the same total count */
 static void test_tangent(void)
 {
     int pass;
-    for (pass = 0; pass < 2; pass++) {
-        /* nx = 16 (16 mod 5 = 1: the periodic wrap's extra colour) and 20 */
+    for (pass = 0; pass < 3; pass++) {
+        /* nx = 16 (16 mod 5 = 1: the periodic wrap's extra colour), 20, and a 3D 12 x 3 x 9 */
         lce_fem_t fem;
-        lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 16, 0.1, pass ? 20 : 16, 1, 17);
+        lce_fem_mesh_options_t o = pass < 2 ? mesh(0.1, 0.1 / 16, 0.1, pass ? 20 : 16, 1, 17) : mesh(0.1, 0.025, 0.1, 12, 3, 9);
         lce_material_t m = nhs(2.0);
         lce_fem_static_options_t sp = lce_fem_static_options_default();
-        lce_fem_static_t S;
+        lce_fem_static_t S, B;
         lce_fem_stats_t st;
         lce_fem_solve_options_t so = lce_fem_solve_options_default();
-        long n3, i, ev = 0, N, bw, r, j, ncol;
-        double *v, *fp, *fm, *up, *Kv, *w, E, e, err = 0, ref = 0, E2;
+        long n3, n2, i, ev = 0, ev1 = 0, ev2 = 0, N, bw, r, j, ncol, nb;
+        double *v, *fp, *fm, *up, *Kv, *w, *u1, *buf, E, e, err = 0, ref = 0, E2;
+        int nx = o.n[0], ny = o.n[1], jj, q;
         lce_rng_t rng;
         lce_fem_create(&fem, &o);
         noise(&fem, 0.03, 5);
-        n3 = 3 * fem.nnodes;
+        n3 = 3 * fem.nnodes; n2 = (long)nx * o.n[2];
         sp.precond = 5;
         CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
+        if (ny > 1) CHECK(lce__fst_fourier_setup(&S, &fem, &m) == LCE_OK);
         CHECK(lce__fst_tangent_setup(&S, &fem, &m, &ev) == LCE_OK && S.ntan > 0);
-        ncol = (5 + o.n[0] % 5) * 5 * 3 + 1;
-        CHECK_MSG(ev <= ncol && ev > ncol - 3 * (5 + o.n[0] % 5), "tangent build: %ld evaluations (at most %ld)", ev, ncol);
+        ncol = (5 + nx % 5) * 5 * 3 + 1;
+        CHECK_MSG(ev <= ncol && ev > ncol - 3 * (5 + nx % 5), "tangent build: %ld evaluations (at most %ld)", ev, ncol);
         N = S.ntan; bw = S.tanbw;
-        v = (double *)calloc(n3, sizeof(double)); fp = (double *)malloc(n3 * sizeof(double));
+        v = (double *)calloc(3 * n2, sizeof(double)); fp = (double *)malloc(n3 * sizeof(double));
         fm = (double *)malloc(n3 * sizeof(double)); up = (double *)malloc(n3 * sizeof(double));
         Kv = (double *)calloc(N, sizeof(double)); w = (double *)calloc(N, sizeof(double));
+        u1 = (double *)malloc(n3 * sizeof(double));
         lce_rng_seed(&rng, 9);
-        for (i = 0; i < n3; i++) if (S.tanpos[i] >= 0) v[i] = lce_rng_uniform(&rng) - 0.5;
+        for (i = 0; i < 3 * n2; i++) if (S.tanpos[i] >= 0) v[i] = lce_rng_uniform(&rng) - 0.5;
         e = 1e-6 * fem.h[2];
-        for (i = 0; i < n3; i++) up[i] = fem.u[i] + e * v[i];
-        lce_fem_forces(&fem, &m, up, fp, &E);
-        for (i = 0; i < n3; i++) up[i] = fem.u[i] - e * v[i];
-        lce_fem_forces(&fem, &m, up, fm, &E);
+        for (q = 0; q < 2; q++) {   /* u +- e S v */
+            for (i = 0; i < n3; i++) up[i] = fem.u[i];
+            for (i = 0; i < n2; i++) for (jj = 0; jj < ny; jj++) for (r = 0; r < 3; r++)
+                up[3 * lce_fem_node(&fem, (int)(i % nx), jj, (int)(i / nx)) + r] += (q ? -e : e) * v[3 * i + r];
+            lce_fem_forces(&fem, &m, up, q ? fm : fp, &E);
+        }
         /* (L L^T - shift) v from the band factor */
-        for (i = 0; i < n3; i++) if (S.tanpos[i] >= 0) w[S.tanpos[i]] = v[i];
+        for (i = 0; i < 3 * n2; i++) if (S.tanpos[i] >= 0) w[S.tanpos[i]] = v[i];
         {
             double *y = (double *)calloc(N, sizeof(double));
             for (r = 0; r < N; r++) for (j = r; j < N && j <= r + bw; j++) y[r] += S.tanL[j * (bw + 1) + (j - r)] * w[j];
@@ -496,50 +502,45 @@ static void test_tangent(void)
             for (r = 0; r < N; r++) Kv[r] -= S.tanshift * w[r];
             free(y);
         }
-        for (i = 0; i < n3; i++) if (S.tanpos[i] >= 0) {
-            double fd = -(fp[i] - fm[i]) / (2 * e);
-            err = fmax(err, fabs(Kv[S.tanpos[i]] - fd)); ref = fmax(ref, fabs(fd));
+        for (i = 0; i < n2; i++) for (r = 0; r < 3; r++) if (S.tanpos[3 * i + r] >= 0) {
+            double fd = 0;   /* S^T of the force difference */
+            for (jj = 0; jj < ny; jj++) {
+                long a = 3 * lce_fem_node(&fem, (int)(i % nx), jj, (int)(i / nx)) + r;
+                fd += -(fp[a] - fm[a]) / (2 * e);
+            }
+            err = fmax(err, fabs(Kv[S.tanpos[3 * i + r]] - fd)); ref = fmax(ref, fabs(fd));
         }
-        CHECK_MSG(err <= 1e-5 * ref, "tangent K v against force differences: %.3e of %.3e", err, ref);
-        /* the minimisation: same energy as the Fourier route, build counted */
+        CHECK_MSG(err <= 1e-5 * ref, "tangent K v against force differences (%d x %d): %.3e of %.3e", nx, ny, err, ref);
+        /* the minimisation: the Fourier route's energy, the build counted */
         so.ftol = 1e-10; so.max_steps = 20000;
         memcpy(up, fem.u, n3 * sizeof(double));
         lce_fem_static_free(&S);
         CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
         CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &S, &st, &ev) == LCE_OK && st.converged);
-        CHECK(ev == S.evals && ev > ncol - 3 * (5 + o.n[0] % 5));
+        CHECK(ev == S.evals && ev > ncol - 3 * (5 + nx % 5));
         E = st.energy;
+        memcpy(u1, fem.u, n3 * sizeof(double));
         memcpy(fem.u, up, n3 * sizeof(double));
         CHECK(lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, NULL) == LCE_OK);
         E2 = st.energy;
         CHECK_MSG(fabs(E - E2) <= 1e-12 * fabs(E2), "tangent route E %.15g, Fourier route %.15g", E, E2);
-        lce_fem_static_free(&S);
-        free(v); free(fp); free(fm); free(up); free(Kv); free(w);
-        lce_fem_free(&fem);
-    }
-    {
-        /* 3D: no tangent, the Fourier route's iterates bitwise */
-        lce_fem_t fem;
-        lce_fem_mesh_options_t o = mesh(0.1, 0.1 * 3 / 12, 0.1, 12, 3, 9);
-        lce_material_t m = nhs(2.0);
-        lce_fem_static_options_t sp = lce_fem_static_options_default();
-        lce_fem_solve_options_t so = lce_fem_solve_options_default();
-        lce_fem_stats_t st;
-        long n3, ev1 = 0, ev2 = 0;
-        double *u0, *u1;
-        lce_fem_create(&fem, &o);
-        noise(&fem, 0.03, 6);
-        n3 = 3 * fem.nnodes;
-        u0 = (double *)malloc(n3 * sizeof(double)); u1 = (double *)malloc(n3 * sizeof(double));
-        memcpy(u0, fem.u, n3 * sizeof(double));
-        so.ftol = 1e-9;
-        CHECK(lce_fem_minimize(&fem, &m, &so, &sp, NULL, &st, &ev1) == LCE_OK);
-        memcpy(u1, fem.u, n3 * sizeof(double));
-        memcpy(fem.u, u0, n3 * sizeof(double));
-        sp.precond = 5;
-        CHECK(lce_fem_minimize(&fem, &m, &so, &sp, NULL, &st, &ev2) == LCE_OK);
-        CHECK(ev1 == ev2 && memcmp(u1, fem.u, n3 * sizeof(double)) == 0);
-        free(u0); free(u1);
+        /* interrupted 30 evaluations after the build, packed, resumed: bitwise, same count */
+        memcpy(fem.u, up, n3 * sizeof(double));
+        lce_fem_static_reset(&S);
+        so.max_steps = ncol + 30;
+        CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &S, &st, &ev1) == LCE_ERR_NOCONV);
+        nb = lce_fem_static_pack_size(&S, 1);
+        buf = (double *)malloc(nb * sizeof(double));
+        lce_fem_static_pack(&S, 1, buf);
+        lce_fem_static_create(&B, &fem, &sp);
+        CHECK(lce_fem_static_unpack(&B, buf, nb) == LCE_OK && B.tan_resume == 1);
+        so.max_steps = 20000;
+        CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &B, &st, &ev2) == LCE_OK);
+        CHECK_MSG(ev1 + ev2 == ev && memcmp(u1, fem.u, n3 * sizeof(double)) == 0,
+                  "tangent resume: %ld + %ld evaluations (unbroken %ld), state %s", ev1, ev2, ev,
+                  memcmp(u1, fem.u, n3 * sizeof(double)) ? "differs" : "equal");
+        lce_fem_static_free(&S); lce_fem_static_free(&B);
+        free(v); free(fp); free(fm); free(up); free(Kv); free(w); free(u1); free(buf);
         lce_fem_free(&fem);
     }
 }
