@@ -849,7 +849,8 @@ typedef struct lce_fem_static {
                                        factor > 64 (else NULL) */
     double *hre, *him, *band, *rhs; /* spectra, band factor and right-hand side of one mode */
     double *T;                      /* 9 per node: local correction K_cur^-1/2 K_ref^1/2 (or NULL) */
-    /* tangent preconditioner (precond = 5; rebuilt at each call, not saved) */
+    /* tangent preconditioner (precond = 5; built at each call and when stale; the state it was
+       built at is packed, the factor is rebuilt from it) */
     long ntan, tanbw;               /* free dofs, band width of their tangent (0: not in use) */
     long *tanpos;                   /* dof -> row (-1: fixed), 3 nnodes */
     double *tanL, *tanx, *tanw;     /* band Cholesky factor, ntan x (tanbw + 1); work, ntan and n3 */
@@ -8246,7 +8247,8 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
 static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
     /* a resumed call rebuilds the tangent exactly where the interrupted one had built it */
-    const double *u = st->tan_resume ? st->tanu : fem->u;
+    const int resume = st->tan_resume;
+    const double *u = resume ? st->tanu : fem->u;
     long nn = fem->nnodes, n3 = 3 * nn, a, N = 0, bw = 0, i, r, c, j;
     int nx = fem->nx, nz = fem->nz, cx = 5 + nx % 5, ci, ck, q, tries;
     double *f0 = NULL, *f1 = NULL, *up = NULL, *L, E, eps, dmax = 0, shift = 0;
@@ -8254,7 +8256,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
     lce_result res = LCE_OK;
     int ny = fem->ny, jj;
     long n2 = (long)nx * nz;   /* the (x, z) lattice: the nodes of the j = 0 plane */
-    st->ntan = 0;
+    st->ntan = 0; st->tan_resume = 0;
     if (fem->contact > 0) return LCE_OK;
     if (!st->tanpos) { st->tanpos = (long *)LCE_MALLOC(3 * n2 * sizeof(long)); if (!st->tanpos) return LCE_ERR_NOMEM; }
     /* rows layer by layer, each layer's ring folded (0, nx-1, 1, nx-2, ...) so that periodic
@@ -8349,7 +8351,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
         if (!K) { res = LCE_ERR_NOMEM; goto out; }
         memcpy(K, L, (size_t)N * (bw + 1) * sizeof(double));
         /* start from half the shift the last call needed (stages of a ramp need similar ones) */
-        shift = st->tan_resume ? st->tanshift0 : st->tanshift > 0 ? 0.5 * st->tanshift : 0;
+        shift = resume ? st->tanshift0 : st->tanshift > 0 ? 0.5 * st->tanshift : 0;
         st->tanshift0 = shift;
         for (tries = 0; tries < 60; tries++) {
             int ok = 1;
@@ -8376,8 +8378,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
     if (u != st->tanu) memcpy(st->tanu, u, n3 * sizeof(double));
     st->ntan = N; st->tanbw = bw; st->tanshift = shift;
 out:
-    if (st->tan_resume) *evals = 0;   /* counted by the interrupted call already */
-    st->tan_resume = 0;
+    if (resume) *evals = 0;   /* counted by the interrupted call already */
     LCE_FREE(f0); LCE_FREE(f1); LCE_FREE(up);
     return res;
 }
