@@ -8241,9 +8241,10 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
    RESUME. The packed state holds the state the tangent was built at and its shift's start, so a
      resumed call rebuilds the same K (not counted again) and equals the unbroken run bitwise.
    COST. One application: two band solves (4 N b flops), the Fourier preconditioner on Q r, the
-     y sums. Measured on make run's scene (30 x 15 x 31, one thread): 11,600 evaluations and 60 s
-     against 40,578 and 88 s with the Fourier one and damped dynamics on the creased stages;
-     every stage's E/V equal to 12 digits. */
+     y sums. Measured on make run's scene (30 x 15 x 31): 11,600 evaluations against 40,578 with
+     the Fourier one and damped dynamics on the creased stages, 50.6 s against 84.0 s (two
+     threads, quiet machine); every stage's E/V equal to 12 digits. Oversubscribed threads (two
+     beside another job) make every parallel region wait for a descheduled thread: run one. */
 static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
     /* a resumed call rebuilds the tangent exactly where the interrupted one had built it */
