@@ -804,7 +804,6 @@ static int fem_main(run *R, int argc, char **argv)
     R->solve = lce_fem_solve_options_default();
     R->solve.rho = R->sc.rho; R->solve.dt_factor = R->sc.dt_factor; R->solve.damping = R->sc.damping;
     R->solve.etol = R->sc.etol; R->solve.ewindow = R->sc.etol_window;
-
     R->solve.ftol = R->sc.ftol; R->solve.ketol = R->sc.ketol; R->solve.fire_dtmax = R->sc.fire_dtmax;
     /* the reference state's energy must be finite (mu = 1e300 overflows before any step) */
     {

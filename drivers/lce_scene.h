@@ -33,7 +33,7 @@ typedef struct scene {
     int unload;
     double unload_to;
     int solver;                  /* SOLVER_AUTO or an lce_fem_method */
-    int precond;                 /* static solver: 0 Fourier, 1 the exact tangent (plane strain) */
+    int precond;                 /* static solver: 0 Fourier, 1 the exact tangent (lce.h 8.3b) */
     double rho, dt_factor, damping, ftol, ketol, etol;
     long etol_window;
     long max_steps;
