@@ -8227,8 +8227,8 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      Fourier part. S^T K S is symmetrised and shifted by s I if it is not positive definite (a
      noisy start state: s = 1e-3 to 1e-2 max K_ii measured; s from half the last build's, or 1e-4
      max K_ii, doubled until the Cholesky factorisation succeeds).
-   WHEN. Built at the start of each call, rebuilt when a node has moved more than h/4 from where
-     it was built (checked every 25 iterations: a crease nucleating within the stage).
+   WHEN. Built at the start of each call, rebuilt when a node has moved more than min(h) from
+     where it was built (checked every 25 iterations: a crease nucleating within the stage).
    HOW. Columns by forward differences (step 1e-7 min h) of lce_fem_forces, coloured: a node's
      force depends on the nodes within two cells (its tets, and the nodal J of their nodes), so
      the (x, z) nodes of one colour are 5 apart along x and z (the last nx mod 5 columns get
@@ -8241,8 +8241,8 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
    RESUME. The packed state holds the state the tangent was built at and its shift's start, so a
      resumed call rebuilds the same K (not counted again) and equals the unbroken run bitwise.
    COST. One application: two band solves (4 N b flops), the Fourier preconditioner on Q r, the
-     y sums. Measured on make run's scene (30 x 15 x 31): 11,600 evaluations against 40,578 with
-     the Fourier one and damped dynamics on the creased stages, 50.6 s against 84.0 s (two
+     y sums. Measured on make run's scene (30 x 15 x 31): 11,006 evaluations against 40,578 with
+     the Fourier one and damped dynamics on the creased stages, 49-51 s against 84.0 s (two
      threads, quiet machine); every stage's E/V equal to 12 digits. Oversubscribed threads (two
      beside another job) make every parallel region wait for a descheduled thread: run one. */
 static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
@@ -8384,12 +8384,13 @@ out:
     return res;
 }
 
-/* the tangent is stale once a node moved more than h/4 from where it was built (a crease
-   nucleating in the stage: 4353 -> 2353 evaluations on make run's 2.35 stage) */
+/* the tangent is stale once a node moved more than h from where it was built (a crease
+   nucleating in the stage: 4353 -> 1826 evaluations on make run's 2.35 stage; with h/4 or h/2
+   the creased stage of bench_static (b) rebuilt needlessly, 185 evaluations instead of 119) */
 static int lce__fst_tangent_stale(const lce_fem_static_t *st, const lce_fem_t *fem, double hmin)
 {
     long i;
-    for (i = 0; i < st->n3; i++) if (fabs(fem->u[i] - st->tanu[i]) > 0.25 * hmin) return 1;
+    for (i = 0; i < st->n3; i++) if (fabs(fem->u[i] - st->tanu[i]) > hmin) return 1;
     return 0;
 }
 

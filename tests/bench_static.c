@@ -236,7 +236,7 @@ int main(int argc, char **argv)
         } else {
             lce_tab_material(&m, tab, 0);
             m.bulk = 100; m.f = 1;
-            for (b = 0; b < 2; b++) {
+            for (b = getenv("CFORM") ? atoi(getenv("CFORM")) : 0; b < 2; b++) {   /* CFORM=1: only beta = 0.02 */
                 o.vol_element = b ? 0.02 : 0.0;
                 lce_fem_create(&fem, &o);
                 lce_rng_seed(&rng, 4);
