@@ -5913,8 +5913,10 @@ LCEDEF lce_result lce_tab_smooth_material(lce_material_t *m, const lce_tab_smoot
      FIRE (Bitzek et al. 2006, with the FIRE 2.0 half-step back on P < 0) reaches the same
      equilibria with adaptive step and damping. Relaxing from the reference state FIRE needs a
      few times fewer steps than damped dynamics (same E/V), but in a creased state it can need
-     far more (step counts: make bench), so damped dynamics is the library default. lce-fem's "solver = auto" (default)
-     therefore uses FIRE for a stage that starts flat and damped dynamics once patterned.
+     far more (step counts: make bench), so damped dynamics is the library default. lce-fem's
+     "solver = auto" (default) uses the static solver (8.3b) for a stage that starts flat and
+     damped dynamics once patterned; the static solver throughout with self-contact or with
+     its tangent preconditioner (precond = tangent, which make run's scene uses).
      Near an instability the flat state is a saddle with tiny forces: use a small ftol (1e-8)
      and a perturbation of a few % of hz, or the solver stops on the saddle.
      Converged when max_a |f_a| / (mu hbar^2) < ftol (hbar = (hx hy hz)^1/3: a residual stress
