@@ -7701,12 +7701,33 @@ static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, const lce_fem_t *
     return LCE_OK;
 }
 
+/* Cholesky factor in place of a symmetric band matrix stored by rows, A[r][r - c] at
+   L[r (bw + 1) + (r - c)] for c <= r <= c + bw; 0 (L partly overwritten) if it is not positive
+   definite. O(N bw^2). */
+static int lce__band_cholesky(double *L, long N, long bw)
+{
+    long c, r, j;
+    for (c = 0; c < N; c++) {
+        double sum = L[c * (bw + 1)];
+        for (j = (c - bw > 0 ? c - bw : 0); j < c; j++) sum -= L[c * (bw + 1) + (c - j)] * L[c * (bw + 1) + (c - j)];
+        if (!(sum > 0)) return 0;
+        sum = sqrt(sum);
+        L[c * (bw + 1)] = sum;
+        for (r = c + 1; r < N && r <= c + bw; r++) {
+            double v = L[r * (bw + 1) + (r - c)];
+            for (j = (r - bw > 0 ? r - bw : 0); j < c; j++) v -= L[r * (bw + 1) + (r - j)] * L[c * (bw + 1) + (c - j)];
+            L[r * (bw + 1) + (r - c)] = v / sum;
+        }
+    }
+    return 1;
+}
+
 /* solve one mode (p, q): rhs (6 nzf, interleaved re/im per node) overwritten by the solution */
 static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L, int nzf)
 {
     const int bw = 11, N = 6 * nzf;
     double dre[2], dim[2], hz = fem->h[2], wgt = 0.5 * fem->h[0] * fem->h[1] * fem->h[2];
-    int e, qq, a, b, i, kk, J, Lq, r, c, j;
+    int e, qq, a, b, i, kk, J, Lq;
     if (fem->nx > 1) {  /* (e^{i theta} - 1)/h, theta = 2 pi p / nx */
         dre[0] = (st->twx[2 * p] - 1.0) / fem->h[0];
         dim[0] = st->twx[2 * p + 1] / fem->h[0];
@@ -7756,20 +7777,7 @@ static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long
             }
         }
     }
-    /* band Cholesky, L[r][r-c] */
-    for (c = 0; c < N; c++) {
-        double sum = L[c * (bw + 1)];
-        for (j = (c - bw > 0 ? c - bw : 0); j < c; j++) sum -= L[c * (bw + 1) + (c - j)] * L[c * (bw + 1) + (c - j)];
-        if (!(sum > 0)) return 0;
-        sum = sqrt(sum);
-        L[c * (bw + 1)] = sum;
-        for (r = c + 1; r < N && r <= c + bw; r++) {
-            double v = L[r * (bw + 1) + (r - c)];
-            for (j = (r - bw > 0 ? r - bw : 0); j < c; j++) v -= L[r * (bw + 1) + (r - j)] * L[c * (bw + 1) + (c - j)];
-            L[r * (bw + 1) + (r - c)] = v / sum;
-        }
-    }
-    return 1;
+    return lce__band_cholesky(L, N, bw);
 }
 
 static void lce__fst_mode_solve(const double *L, double *x, int nzf)
@@ -8247,12 +8255,18 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      the Fourier one and damped dynamics on the creased stages, 49-51 s against 84.0 s (two
      threads, quiet machine); every stage's E/V equal to 12 digits. Oversubscribed threads (two
      beside another job) make every parallel region wait for a descheduled thread: run one. */
+/* the x colour of column i: i mod 5, the last nx mod 5 columns one colour each (see HOW) */
+static int lce__fst_xcolour(int i, int nx)
+{
+    return i < nx - nx % 5 ? i % 5 : 5 + i - (nx - nx % 5);
+}
+
 static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
     /* a resumed call rebuilds the tangent exactly where the interrupted one had built it */
     const int resume = st->tan_resume;
     const double *u = resume ? st->tanu : fem->u;
-    long nn = fem->nnodes, n3 = 3 * nn, a, N = 0, bw = 0, i, r, c, j;
+    long nn = fem->nnodes, n3 = 3 * nn, a, N = 0, bw = 0, i, r, c;
     int nx = fem->nx, nz = fem->nz, cx = 5 + nx % 5, ci, ck, q, tries;
     double *f0 = NULL, *f1 = NULL, *up = NULL, *L, E, eps, dmax = 0, shift = 0;
     double hmin = fmin(fmin(fem->h[0], fem->h[1]), fem->h[2]);
@@ -8304,8 +8318,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
         memcpy(up, u, n3 * sizeof(double));
         for (a = 0; a < n2; a++) {
             int ii = (int)(a % nx), kk = (int)(a / nx);
-            int col = ii < nx - nx % 5 ? ii % 5 : 5 + ii - (nx - nx % 5);
-            if (st->tanpos[3 * a] < 0 || col != ci || kk % 5 != ck) continue;
+            if (st->tanpos[3 * a] < 0 || lce__fst_xcolour(ii, nx) != ci || kk % 5 != ck) continue;
             for (jj = 0; jj < ny; jj++) up[3 * lce_fem_node(fem, ii, jj, kk) + q] += eps;  /* S e: every y */
             any = 1;
         }
@@ -8329,11 +8342,9 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
             int ii = (int)(a % nx), kk = (int)(a / nx), di, dk, qq;
             if (st->tanpos[3 * a] < 0) continue;
             for (dk = -2; dk <= 2; dk++) for (di = -2; di <= 2; di++) {
-                int i2 = ((ii + di) % nx + nx) % nx, k2 = kk + dk, col;
+                int i2 = ((ii + di) % nx + nx) % nx, k2 = kk + dk;
                 long b;
-                if (k2 < 0 || k2 >= nz || k2 % 5 != ck) continue;
-                col = i2 < nx - nx % 5 ? i2 % 5 : 5 + i2 - (nx - nx % 5);
-                if (col != ci) continue;
+                if (k2 < 0 || k2 >= nz || k2 % 5 != ck || lce__fst_xcolour(i2, nx) != ci) continue;
                 b = i2 + (long)nx * k2;
                 if ((c = st->tanpos[3 * b + q]) < 0) continue;
                 for (qq = 0; qq < 3; qq++) {
@@ -8357,21 +8368,8 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
         shift = resume ? st->tanshift0 : st->tanshift > 0 ? 0.5 * st->tanshift : 0;
         st->tanshift0 = shift;
         for (tries = 0; tries < 60; tries++) {
-            int ok = 1;
             if (tries || shift > 0) { memcpy(L, K, (size_t)N * (bw + 1) * sizeof(double)); for (i = 0; i < N; i++) L[i * (bw + 1)] += shift; }
-            for (c = 0; c < N && ok; c++) {
-                double sum = L[c * (bw + 1)];
-                for (j = (c - bw > 0 ? c - bw : 0); j < c; j++) sum -= L[c * (bw + 1) + (c - j)] * L[c * (bw + 1) + (c - j)];
-                if (!(sum > 0)) { ok = 0; break; }
-                sum = sqrt(sum);
-                L[c * (bw + 1)] = sum;
-                for (r = c + 1; r < N && r <= c + bw; r++) {
-                    double v = L[r * (bw + 1) + (r - c)];
-                    for (j = (r - bw > 0 ? r - bw : 0); j < c; j++) v -= L[r * (bw + 1) + (r - j)] * L[c * (bw + 1) + (c - j)];
-                    L[r * (bw + 1) + (r - c)] = v / sum;
-                }
-            }
-            if (ok) break;
+            if (lce__band_cholesky(L, N, bw)) break;
             shift = shift == 0 ? 1e-4 * dmax : 2 * shift;
         }
         LCE_FREE(K);

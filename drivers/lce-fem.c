@@ -109,7 +109,6 @@ typedef struct run {
     int nonfinite;         /* the monitor saw a non-finite energy or residual */
     int ckpt_failed;       /* a periodic checkpoint could not be written (exit 3 at the end) */
     int frame_failed;      /* a frame could not be written (exit 3 at the end) */
-    int tangent;           /* the stage uses the tangent preconditioner (picked at its start) */
 } run;
 
 static const char *param_name(const run *R)
@@ -186,7 +185,7 @@ static lce_result save_ckpt(run *R, int mid_stage)
     if (!ex) return LCE_ERR_NOMEM;
     ex[0] = 1; ex[1] = R->stage; ex[2] = mid_stage; ex[3] = (double)R->total_steps;
     ex[4] = R->elapsed_before + (now_s() - R->t_start); ex[5] = R->nstages; ex[6] = R->nrec;
-    ex[7] = R->method + 100 * R->tangent; /* the stage's solver (auto picks it at the stage start), + 100 with the tangent */
+    ex[7] = R->method; /* the stage's solver (auto picks it at the stage start) */
     for (i = 0; i < R->nrec; i++) memcpy(ex + EXTRA_HEAD + REC_N * i, &R->rec[i], REC_N * sizeof(double));
     r = lce_fem_save(&R->fem, outp(R, ".ckpt"), ex, n);
     free(ex);
@@ -593,8 +592,6 @@ static int resume_from(run *R, int *mid)
     R->stage = (int)ex[1]; *mid = ex[2] != 0; R->total_steps = (long)ex[3];
     R->elapsed_before = ex[4]; R->nrec = (int)ex[6];
     R->method = LCE_FEM_DAMPED;
-    R->tangent = ex[7] >= 100;
-    if (R->tangent) ex[7] -= 100;
     for (a = 0; ch_solver[a].name; a++) /* any solver of the table (a new one needs no change here) */
         if (ch_solver[a].value != SOLVER_AUTO && ex[7] == ch_solver[a].value) R->method = ch_solver[a].value;
     if (R->method != ex[7]) { free(all); cli_err("cannot resume from %s: it names an unknown solver (%g)", R->path, ex[7]); return CLI_INPUT; }
@@ -637,14 +634,13 @@ static int run_stages(run *R, int mid)
                contacts of a fold (residual stuck near 1e-2 on 60 x 1 x 61, docs/VALIDATION.md).
                With precond = tangent static throughout: on a creased stage it takes 4-30x fewer
                evaluations than damped dynamics (make bench, docs/VALIDATION.md) */
-            R->tangent = R->sc.precond;
             R->method = R->sc.solver != SOLVER_AUTO ? R->sc.solver
                         : (amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold || R->fem.contact > 0 || R->sc.precond) ? LCE_FEM_STATIC
                                                                                                     : LCE_FEM_DAMPED;
         }
         /* the stage's step budget counts from its start: a resumed stage keeps what is left */
         R->solve.method = (lce_fem_method)R->method;
-        R->solve.tangent = R->tangent;
+        R->solve.tangent = R->sc.precond;
         R->solve.max_steps = R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
         mid = 0;
         r = lce_fem_relax(&R->fem, &R->mat, &R->solve, &st);
@@ -698,7 +694,7 @@ static int run_stages(run *R, int mid)
                     r != LCE_OK ? "NOT-CONVERGED" : st.converged == 2 ? "converged-energy" : "converged", R->fem.steps,
                     R->fem.steps + (R->method == LCE_FEM_STATIC ? 0 : 1), /* the static solver counts evaluations as steps */
                     R->rec[R->nrec - 1].epv, ampt, st.fres, pat.mode[0].wavelength / R->fem.L[2], pat.mode[0].angle,
-                    pat.mode[0].mx, pat.mode[0].my, now_s() - t0, R->tangent ? " precond=tangent" : "");
+                    pat.mode[0].mx, pat.mode[0].my, now_s() - t0, R->sc.precond ? " precond=tangent" : "");
             fflush(R->log);
         }
         if (r == LCE_ERR_NOCONV)

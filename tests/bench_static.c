@@ -101,6 +101,34 @@ static void set_solvers(int n, const int *list)
 static const int all_solvers[7] = {-1, -2, 0, 4, 3, 1, 2}, main_solvers[3] = {-1, 0, 3}, crease_solvers[5] = {-1, -2, 0, 4, 3},
                  relaxed_solvers[2] = {-1, 0}, crease3_solvers[3] = {-1, 0, 4};
 
+/* the 2.40 creased state of mesh o, cached in ck: grown at 2.45 from noise 0.03 h by solver s1,
+   relaxed at 2.40 by s2 to 1e-10; prints its amplitude */
+static void creased_state(lce_fem_t *fem, lce_material_t *m, const char *ck, int s1, int s2)
+{
+    long i, n = (long)fem->nx * fem->ny;
+    double *hg = (double *)malloc(n * sizeof(double)), mn = 1e300, mx = -1e300;
+    if (lce_fem_load(fem, ck, NULL, 0, NULL) != LCE_OK) {
+        lce_rng_t rng;
+        run_t R;
+        char lab[64];
+        lce_rng_seed(&rng, 4);
+        lce_fem_perturb(fem, 0.03 * fem->h[2], &rng);
+        m->lambda_s = 2.45;
+        R = solve(fem, m, s1, 1e-6, 40000);
+        snprintf(lab, sizeof lab, "    prep: %s at 2.45", sname(s1));
+        row(lab, s1, R, NULL);
+        m->lambda_s = 2.40;
+        R = solve(fem, m, s2, 1e-10, 100000);
+        snprintf(lab, sizeof lab, "    prep: %s at 2.40", sname(s2));
+        row(lab, s2, R, NULL);
+        lce_fem_save(fem, ck, NULL, 0);
+    }
+    lce_fem_height(fem, hg);
+    for (i = 0; i < n; i++) { if (hg[i] < mn) mn = hg[i]; if (hg[i] > mx) mx = hg[i]; }
+    printf("    2.40 state: amplitude/t = %.4f (creased if >> 0.02)\n", (mx - mn) / fem->L[2]);
+    free(hg);
+}
+
 static void problem(const char *name, lce_fem_mesh_options_t o, const lce_material_t *m, const double *u0,
                     double ftol, long budget)
 {
@@ -161,27 +189,9 @@ int main(int argc, char **argv)
         lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 30, 0.1, 30, 1, 31);
         lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
         lce_fem_t fem;
-        const char *ck = "build/bench_static_b240.ckpt";
-        double hg[64], mn = 1e300, mx = -1e300;
-        int i;
         m.bulk = 100;
         lce_fem_create(&fem, &o);
-        if (lce_fem_load(&fem, ck, NULL, 0, NULL) != LCE_OK) {
-            lce_rng_t rng;
-            run_t R;
-            lce_rng_seed(&rng, 4);
-            lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
-            m.lambda_s = 2.45;
-            R = solve(&fem, &m, -2, 1e-6, 40000);
-            row("    prep: fire at 2.45", -2, R, NULL);
-            m.lambda_s = 2.40;
-            R = solve(&fem, &m, 0, 1e-10, 100000);
-            row("    prep: lbfgs at 2.40", 0, R, NULL);
-            lce_fem_save(&fem, ck, NULL, 0);
-        }
-        lce_fem_height(&fem, hg);
-        for (i = 0; i < fem.nx; i++) { if (hg[i] < mn) mn = hg[i]; if (hg[i] > mx) mx = hg[i]; }
-        printf("    2.40 state: amplitude/t = %.4f (creased if >> 0.02)\n", (mx - mn) / o.L[2]);
+        creased_state(&fem, &m, "build/bench_static_b240.ckpt", -2, 0);
         m.lambda_s = 2.45;
         /* cg and fire2 take 190000 evaluations here (measured): left out */
         set_solvers(5, crease_solvers);
@@ -194,27 +204,9 @@ int main(int argc, char **argv)
         lce_fem_mesh_options_t o = mesh(0.1, 0.05, 0.1, 30, 15, 31);
         lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
         lce_fem_t fem;
-        const char *ck = "build/bench_static_e240.ckpt";
-        double hg[30 * 15], mn = 1e300, mx = -1e300;
-        int i;
         m.bulk = 100;
         lce_fem_create(&fem, &o);
-        if (lce_fem_load(&fem, ck, NULL, 0, NULL) != LCE_OK) {
-            lce_rng_t rng;
-            run_t R;
-            lce_rng_seed(&rng, 4);
-            lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
-            m.lambda_s = 2.45;
-            R = solve(&fem, &m, 4, 1e-6, 40000);
-            row("    prep: lbfgs-t at 2.45", 4, R, NULL);
-            m.lambda_s = 2.40;
-            R = solve(&fem, &m, 4, 1e-10, 100000);
-            row("    prep: lbfgs-t at 2.40", 4, R, NULL);
-            lce_fem_save(&fem, ck, NULL, 0);
-        }
-        lce_fem_height(&fem, hg);
-        for (i = 0; i < fem.nx * fem.ny; i++) { if (hg[i] < mn) mn = hg[i]; if (hg[i] > mx) mx = hg[i]; }
-        printf("    2.40 state: amplitude/t = %.4f (creased if >> 0.02)\n", (mx - mn) / o.L[2]);
+        creased_state(&fem, &m, "build/bench_static_e240.ckpt", 4, 4);
         m.lambda_s = 2.45;
         set_solvers(3, crease3_solvers);
         problem("(b3) creased 30x15x31", o, &m, fem.u, 1e-8, 400000);
