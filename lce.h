@@ -768,9 +768,10 @@ typedef struct lce_fem_solve_options {
                                 For laws with flat directions (relaxed laws at f = 1), where the residual
                                 creeps while the energy no longer moves */
     long ewindow;            /* evaluations of that window, default 500 */
-    int tangent;             /* LCE_FEM_STATIC only: 1 = precondition by the exact tangent stiffness
-                                (lce_fem_static_options_t precond = 5: in 3D on the y-invariant
-                                fields; not with contact); 0 = the default (Fourier) */
+    int tangent;             /* LCE_FEM_STATIC only: precondition by the exact tangent stiffness
+                                (lce_fem_static_options_t precond = 5; not with contact) on the
+                                y-Fourier modes q < tangent (1: the y-invariant fields), -1: on all
+                                of them; 0 = the default (Fourier) */
     volatile int *stop;      /* non-NULL and *stop != 0: return LCE_ERR_INTERRUPTED at a step
                                 boundary (state consistent, resumable); for SIGINT handlers */
     /* monitor: called every monitor_every steps (default 100) before the update; a nonzero
@@ -815,6 +816,9 @@ typedef struct lce_fem_static_options {
     int max_trials;       /* force evaluations per line search before a restart; default 20 */
     double fire_dtmax;    /* FIRE2: largest step, multiple of the stable dt at c = 1; default 0.8 (1.0 is
                              the measured stability edge) */
+    int tangent_modes;    /* precond 5 in 3D: the tangent on the y-Fourier modes q < tangent_modes
+                             (1, default: the y-invariant fields; <= 0: all ny/2 + 1, no Fourier
+                             part), the Fourier preconditioner on the rest (lce.h 8.3b) */
 } lce_fem_static_options_t;
 
 /* The state of one stage; everything the next iteration reads, so packing it into a checkpoint
@@ -853,7 +857,11 @@ typedef struct lce_fem_static {
        built at is packed, the factor is rebuilt from it) */
     long ntan, tanbw;               /* free dofs, band width of their tangent (0: not in use) */
     long *tanpos;                   /* dof -> row (-1: fixed), 3 nnodes */
-    double *tanL, *tanx, *tanw;     /* band Cholesky factor, ntan x (tanbw + 1); work, ntan and n3 */
+    double *tanL;                   /* band Cholesky factors of the modes */
+    double *tanx, *tanw;            /* work, 4 ntan ntanq and n3 */
+    double *tantw;                  /* cos, sin (2 pi j / ny), j < ny */
+    int ntanq;                      /* y-Fourier modes q = 0 .. ntanq - 1 in the tangent */
+    int tanq_max;                   /* at most this many (<= 0: all); from tangent_modes */
     double *tanu;                   /* the state the tangent was built at (n3) */
     double tanshift0;               /* the shift its Cholesky search started from */
     int tan_resume;                 /* unpacked: rebuild from tanu, tanshift0 (not counted) */
@@ -7308,7 +7316,7 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
     if (o.method == LCE_FEM_STATIC) {
         long ev = 0;
         lce_fem_static_options_t so = lce_fem_static_options_default();
-        if (o.tangent) so.precond = 5;
+        if (o.tangent) { so.precond = 5; so.tangent_modes = o.tangent; }
         if ((r = lce__fem_static_state(fem)) != LCE_OK) return r;
         r = lce_fem_minimize(fem, m, &o, &so, fem->static_state, st, &ev);
         if (st) st->evals = ev;
@@ -7485,6 +7493,7 @@ LCEDEF lce_fem_static_options_t lce_fem_static_options_default(void)
     o.energy_slack = 1e-11;
     o.max_trials = 20;
     o.fire_dtmax = 0.8;
+    o.tangent_modes = 1;
     return o;
 }
 
@@ -7511,7 +7520,7 @@ LCEDEF void lce_fem_static_free(lce_fem_static_t *st)
     LCE_FREE(st->dinv); LCE_FREE(st->xt); LCE_FREE(st->gt); LCE_FREE(st->work);
     LCE_FREE(st->twx); LCE_FREE(st->twy); LCE_FREE(st->hre); LCE_FREE(st->him); LCE_FREE(st->line); LCE_FREE(st->blue[0]); LCE_FREE(st->blue[1]);
     LCE_FREE(st->band); LCE_FREE(st->rhs); LCE_FREE(st->T); LCE_FREE(st->factors);
-    LCE_FREE(st->tanpos); LCE_FREE(st->tanL); LCE_FREE(st->tanx); LCE_FREE(st->tanw); LCE_FREE(st->tanu);
+    LCE_FREE(st->tanpos); LCE_FREE(st->tanL); LCE_FREE(st->tanx); LCE_FREE(st->tanw); LCE_FREE(st->tanu); LCE_FREE(st->tantw);
     memset(st, 0, sizeof *st);
 }
 
@@ -7522,6 +7531,7 @@ LCEDEF lce_result lce_fem_static_create(lce_fem_static_t *st, const lce_fem_t *f
     if (!st || !fem || !fem->u) return LCE_ERR_ARGS;
     memset(st, 0, sizeof *st);
     if (o.memory < 1 || o.method < 0 || o.method > LCE_FEM_STATIC_NEWTON) return LCE_ERR_ARGS;
+    st->tanq_max = o.tangent_modes;
     st->n3 = 3 * fem->nnodes;
     st->memory = o.method == LCE_FEM_STATIC_LBFGS ? o.memory : o.method == LCE_FEM_STATIC_NEWTON ? 3 : 2;
     st->method = o.method;
@@ -7717,6 +7727,29 @@ static int lce__band_cholesky(double *L, long N, long bw)
             double v = L[r * (bw + 1) + (r - c)];
             for (j = (r - bw > 0 ? r - bw : 0); j < c; j++) v -= L[r * (bw + 1) + (r - j)] * L[c * (bw + 1) + (c - j)];
             L[r * (bw + 1) + (r - c)] = v / sum;
+        }
+    }
+    return 1;
+}
+
+/* the same for a Hermitian band matrix, complex entries (re, im) interleaved: A[r][r - c] at
+   L[2 (r (bw + 1) + (r - c))], A = L L^H with L's diagonal real and positive */
+static int lce__band_cholesky_c(double *L, long N, long bw)
+{
+    long c, r, j, w = bw + 1;
+    for (c = 0; c < N; c++) {
+        double *Lc = L + 2 * c * w, sum = Lc[0];
+        for (j = (c - bw > 0 ? c - bw : 0); j < c; j++) { const double *z = Lc + 2 * (c - j); sum -= z[0] * z[0] + z[1] * z[1]; }
+        if (!(sum > 0)) return 0;
+        sum = sqrt(sum);
+        Lc[0] = sum; Lc[1] = 0;
+        for (r = c + 1; r < N && r <= c + bw; r++) {
+            double *Lr = L + 2 * r * w, vr = Lr[2 * (r - c)], vi = Lr[2 * (r - c) + 1];
+            for (j = (r - bw > 0 ? r - bw : 0); j < c; j++) {   /* v -= L_rj conj(L_cj) */
+                const double *a = Lr + 2 * (r - j), *b = Lc + 2 * (c - j);
+                vr -= a[0] * b[0] + a[1] * b[1]; vi -= a[1] * b[0] - a[0] * b[1];
+            }
+            Lr[2 * (r - c)] = vr / sum; Lr[2 * (r - c) + 1] = vi / sum;
         }
     }
     return 1;
@@ -8229,49 +8262,67 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      2.45 (30 x 1 x 31) against 2773 for the Fourier one alone; the exact tangent of the whole
      slab took 43 (plus 76 to build it). The fold couples to the whole slab.
    WHAT. Plane strain (ny = 1): H0 = K^-1, K = -df/du (the law's exact tangent with the nodal bulk
-     term, clamped nodes removed). 3D: the tangent on the fields that do not vary along y, the
-     Galerkin coarse space S (S copies an (x, z) field to every y): H0 = S (S^T K S)^-1 S^T + Q P^-1 Q,
-     P the Fourier preconditioner, Q = I - S S^T / ny the removal of the mean over y. The two
-     parts act on complementary subspaces, so H0 is symmetric positive definite. A crease along y
-     (n0 = x: make run, the paper's slab) lives in the coarse space, the rest of the slab in the
-     Fourier part. S^T K S is symmetrised and shifted by s I if it is not positive definite (a
-     noisy start state: s = 1e-3 to 1e-2 max K_ii measured; s from half the last build's, or 1e-4
-     max K_ii, doubled until the Cholesky factorisation succeeds).
+     term, clamped nodes removed). 3D, tangent_modes = 1 (default): the tangent on the fields that
+     do not vary along y, the Galerkin coarse space S (S copies an (x, z) field to every y):
+     H0 = S (S^T K S)^-1 S^T + Q P^-1 Q, P the Fourier preconditioner, Q = I - S S^T / ny the
+     removal of the mean over y. A crease along y (n0 = x: make run, the paper's slab) lives in the
+     coarse space, the rest of the slab in the Fourier part. tangent_modes = M > 1 (0: all ny/2 + 1):
+     the y-Fourier modes q < M of the tangent of a state uniform along y, K^_q = sum_d K_d
+     e^{-i 2 pi q d / ny} (K_d the coupling of a plane to the plane d away, d = -2 .. 2), each an
+     (x, z) Hermitian band matrix, solved exactly, and P on the other modes (none left with all of
+     them): H0 = block-circulant in y, the exact K^-1 where the state is uniform along y. Either
+     way the two parts act on complementary subspaces, so H0 is symmetric positive definite. Each
+     block is symmetrised (its Hermitian part) and shifted by s I if it is not positive definite
+     (a noisy start state: s = 1e-3 to 1e-2 max K_ii measured; s from half the last build's, or
+     1e-4 max K_ii, doubled until mode 0's Cholesky factorisation succeeds, then the others').
    WHEN. Built at the start of each call, rebuilt when a node has moved more than min(h) from
      where it was built (checked every 25 iterations: a crease nucleating within the stage).
    HOW. Columns by forward differences (step 1e-7 min h) of lce_fem_forces, coloured: a node's
      force depends on the nodes within two cells (its tets, and the nodal J of their nodes), so
      the (x, z) nodes of one colour are 5 apart along x and z (the last nx mod 5 columns get
-     colours of their own, so the periodic wrap keeps them apart), perturbed at every y together,
-     the forces summed over y, and one evaluation gives all their columns: (5 + nx mod 5) x 5 x 3
-     evaluations plus one, counted in the evaluations (and in fem->steps). Rows layer by layer,
-     each layer's ring folded, band width 3 (2 nx + 5); band Cholesky O(N b^2), N = 3 nx (nz - 1):
-     0.1 s for nx = 30, ~6 s for the paper's 151; none when N b^2 > 2e10 (then Fourier alone).
-     Not with self-contact (its coupling is not within two cells).
+     colours of their own, so the periodic wrap keeps them apart), and one evaluation gives all
+     their columns: (5 + nx mod 5) x 5 x 3 evaluations plus one, counted in the evaluations (and
+     in fem->steps), whatever the modes. One mode: perturbed at every y together, the forces
+     summed over y. More: perturbed on the planes 0, 5, 10, .. (5 apart, so that no node feels
+     two of them), the forces read on the planes -2 .. 2 from each and averaged over them. Rows
+     layer by layer, each layer's ring folded, band width 3 (2 nx + 5); band Cholesky O(N b^2),
+     N = 3 nx (nz - 1), a complex mode (of the q, ny - q pair) 4 N b^2: for nx = 30 0.04 s a
+     mode, ~6 s for the paper's 151; modes kept while their cost sum N b^2 (1 + 8 per complex
+     mode) stays under 2e10, none when one real mode exceeds it (then Fourier alone). Not with
+     self-contact (its coupling is not within two cells).
    RESUME. The packed state holds the state the tangent was built at and its shift's start, so a
      resumed call rebuilds the same K (not counted again) and equals the unbroken run bitwise.
-   COST. One application: two band solves (4 N b flops), the Fourier preconditioner on Q r, the
-     y sums. Measured on make run's scene (30 x 15 x 31): 11,006 evaluations against 40,578 with
-     the Fourier one and damped dynamics on the creased stages, 49-51 s against 84.0 s (two
-     threads, quiet machine); every stage's E/V equal to 12 digits. Oversubscribed threads (two
-     beside another job) make every parallel region wait for a descheduled thread: run one. */
+   COST. One application: two band solves (4 N b flops) per real mode, 16 N b per complex mode
+     (1.3 ms for nx = 30: the add chain of the row sums bounds them, not memory), the Fourier
+     preconditioner on the rest, the y sums. Measured on make run's scene (30 x 15 x 31): 11,006
+     evaluations against 40,578 with the Fourier one and damped dynamics on the creased stages,
+     49-51 s against 84.0 s (two threads, quiet machine); every stage's E/V equal to 12 digits.
+     All 8 modes on its crease stage (make bench, (b3)): 328 evaluations against 1350 with one
+     and 3652 damped, but an application costs about five force evaluations, so the wall time is
+     about that of damped dynamics (docs/VALIDATION.md); on make run as a whole 5383 evaluations,
+     1.45x the wall time of one mode. Oversubscribed threads (two beside another job) make
+     every parallel region wait for a descheduled thread: run one. */
 /* the x colour of column i: i mod 5, the last nx mod 5 columns one colour each (see HOW) */
 static int lce__fst_xcolour(int i, int nx)
 {
     return i < nx - nx % 5 ? i % 5 : 5 + i - (nx - nx % 5);
 }
 
+/* the y-Fourier modes of the tangent: q = 0 .. ntanq-1; q real (rows as the dofs) when 2 q is a
+   multiple of ny, else complex in its real embedding [[A, -B], [B, A]] (rows 2 p, 2 p + 1) */
+static int lce__fst_tan_real(int q, int ny) { return q == 0 || 2 * q == ny; }
+
 static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
     /* a resumed call rebuilds the tangent exactly where the interrupted one had built it */
     const int resume = st->tan_resume;
     const double *u = resume ? st->tanu : fem->u;
-    long nn = fem->nnodes, n3 = 3 * nn, a, N = 0, bw = 0, i, r, c;
-    int nx = fem->nx, nz = fem->nz, cx = 5 + nx % 5, ci, ck, q, tries;
-    double *f0 = NULL, *f1 = NULL, *up = NULL, *L, E, eps, dmax = 0, shift = 0;
+    long nn = fem->nnodes, n3 = 3 * nn, a, N = 0, bw = 0, i, r, c, tot = 0, nh;
+    int nx = fem->nx, nz = fem->nz, ny = fem->ny, cx = 5 + nx % 5, ci, ck, q, tries, jj, nq, mq;
+    int np, noff, offs[5], d, full, pstep;
+    double *f0 = NULL, *f1 = NULL, *up = NULL, *R = NULL, *H = NULL, E, eps, dmax = 0, shift = 0;
     double hmin = fmin(fmin(fem->h[0], fem->h[1]), fem->h[2]);
     lce_result res = LCE_OK;
-    int ny = fem->ny, jj;
     long n2 = (long)nx * nz;   /* the (x, z) lattice: the nodes of the j = 0 plane */
     st->ntan = 0; st->tan_resume = 0;
     if (fem->contact > 0) return LCE_OK;
@@ -8290,54 +8341,78 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
         int ii = (int)(a % nx), kk = (int)(a / nx), di, dk;
         if (st->tanpos[3 * a] < 0) continue;
         for (dk = -2; dk <= 2; dk++) for (di = -2; di <= 2; di++) {
-            long b, d;
+            long b, dd;
             if (kk + dk < 0 || kk + dk >= nz) continue;
             b = ((ii + di) % nx + nx) % nx + (long)nx * (kk + dk);
             if (st->tanpos[3 * b] < 0) continue;
-            d = labs(st->tanpos[3 * b] - st->tanpos[3 * a]) + 2;
-            if (d > bw) bw = d;
+            dd = labs(st->tanpos[3 * b] - st->tanpos[3 * a]) + 2;
+            if (dd > bw) bw = dd;
         }
     }
-    if ((double)N * bw * bw > 2e10) return LCE_OK;
-    LCE_FREE(st->tanL); LCE_FREE(st->tanx); LCE_FREE(st->tanw);
-    st->tanL = L = (double *)LCE_MALLOC((size_t)N * (bw + 1) * sizeof(double));
-    st->tanx = (double *)LCE_MALLOC(N * sizeof(double));
-    st->tanw = ny > 1 ? (double *)LCE_MALLOC(n3 * sizeof(double)) : NULL;
-    if (ny > 1 && !st->tanw) { res = LCE_ERR_NOMEM; goto out; }
-    if (ny > 1 && !st->fourier) goto out;  /* the rest needs the Fourier preconditioner */
+    /* the modes: as many as the factorisations' cost allows (a real mode N bw^2 flops, a complex
+       one 8 N bw^2), at most all ny / 2 + 1 of them */
+    nq = st->tanq_max > 0 && st->tanq_max < ny / 2 + 1 ? st->tanq_max : ny / 2 + 1;
+    for (mq = 0, nh = 0; mq < nq; mq++) {
+        double cost = (double)N * bw * bw * (lce__fst_tan_real(mq, ny) ? 1 : 8);
+        if (nh + cost > 2e10) break;
+        nh += (long)cost;
+    }
+    nq = mq;
+    if (nq == 0) return LCE_OK;
+    full = nq == ny / 2 + 1;
+    for (mq = 0; mq < nq; mq++) tot += (lce__fst_tan_real(mq, ny) ? 1 : 2) * N * (bw + 1);
+    /* the planes perturbed together and the plane offsets their forces are read at. One mode
+       (ny > 1): every plane, the forces summed over all (the Galerkin block S^T K S / ny, exact
+       also where the state varies along y). More: ny >= 5, planes 0, 5, ... (5 apart across the
+       wrap too) and offsets -2 .. 2; ny < 5, the plane 0 and every plane j (offset j: couplings
+       that wrap onto one plane add, as they do in the modes); the blocks K_d are then the mean
+       over the perturbed planes, exact for a state uniform along y */
+    if (nq == 1) { pstep = 1; np = ny; noff = 1; offs[0] = 0; }
+    else if (ny >= 5) { pstep = 5; np = ny / 5; noff = 5; for (d = 0; d < 5; d++) offs[d] = d - 2; }
+    else { pstep = 5; np = 1; noff = ny; for (d = 0; d < ny; d++) offs[d] = d; }
+    LCE_FREE(st->tanL); LCE_FREE(st->tanx); LCE_FREE(st->tanw); LCE_FREE(st->tantw);
+    st->tanL = (double *)LCE_MALLOC((size_t)tot * sizeof(double));
+    st->tanx = (double *)LCE_MALLOC((size_t)4 * N * nq * sizeof(double));
+    st->tantw = (double *)LCE_MALLOC((size_t)2 * ny * sizeof(double));
+    st->tanw = !full ? (double *)LCE_MALLOC(n3 * sizeof(double)) : NULL;
+    if (!st->tanL || !st->tanx || !st->tantw || (!full && !st->tanw)) { res = LCE_ERR_NOMEM; goto out; }
+    if (!full && !st->fourier) goto out;  /* the rest needs the Fourier preconditioner */
+    for (jj = 0; jj < ny; jj++) { st->tantw[2 * jj] = cos(2 * LCE__PI * jj / ny); st->tantw[2 * jj + 1] = sin(2 * LCE__PI * jj / ny); }
+    nh = N * (bw + 1);   /* one mode's Hermitian band: H[r][r - c], re and im */
+    H = (double *)LCE_MALLOC((size_t)2 * nh * nq * sizeof(double));
     f0 = (double *)LCE_MALLOC(n3 * sizeof(double)); f1 = (double *)LCE_MALLOC(n3 * sizeof(double));
-    up = (double *)LCE_MALLOC(n3 * sizeof(double));
-    if (!L || !st->tanx || !f0 || !f1 || !up) { res = LCE_ERR_NOMEM; goto out; }
-    memset(L, 0, (size_t)N * (bw + 1) * sizeof(double));
+    up = (double *)LCE_MALLOC(n3 * sizeof(double)); R = (double *)LCE_MALLOC((size_t)3 * n2 * noff * sizeof(double));
+    if (!H || !f0 || !f1 || !up || !R) { res = LCE_ERR_NOMEM; goto out; }
+    memset(H, 0, (size_t)2 * nh * nq * sizeof(double));
     res = lce_fem_forces(fem, m, u, f0, &E);
     (*evals)++;
     if (res != LCE_OK) goto out;
     eps = 1e-7 * hmin;
     for (ck = 0; ck < 5; ck++) for (ci = 0; ci < cx; ci++) for (q = 0; q < 3; q++) {
-        int any = 0;
+        int any = 0, p;
         memcpy(up, u, n3 * sizeof(double));
         for (a = 0; a < n2; a++) {
             int ii = (int)(a % nx), kk = (int)(a / nx);
             if (st->tanpos[3 * a] < 0 || lce__fst_xcolour(ii, nx) != ci || kk % 5 != ck) continue;
-            for (jj = 0; jj < ny; jj++) up[3 * lce_fem_node(fem, ii, jj, kk) + q] += eps;  /* S e: every y */
+            for (p = 0; p < np; p++) up[3 * lce_fem_node(fem, ii, pstep * p, kk) + q] += eps;
             any = 1;
         }
         if (!any) continue;
         res = lce_fem_forces(fem, m, up, f1, &E);
         (*evals)++;
         if (res != LCE_OK) goto out;
-        if (ny > 1)   /* S^T f: the forces summed over y, into the plane j = 0 */
-            for (a = 0; a < n2; a++) {
-                int ii = (int)(a % nx), kk = (int)(a / nx), qq;
-                for (qq = 0; qq < 3; qq++) {
-                    double s0 = 0, s1 = 0;
-                    for (jj = 0; jj < ny; jj++) {
-                        long nd = lce_fem_node(fem, ii, jj, kk);
-                        s0 += f0[3 * nd + qq]; s1 += f1[3 * nd + qq];
-                    }
-                    up[3 * a + qq] = s1 - s0;   /* up reused: S^T (f1 - f0) */
+        /* R[d]: the force change at plane offset offs[d] from the perturbed planes, their mean */
+        for (a = 0; a < n2; a++) {
+            int ii = (int)(a % nx), kk = (int)(a / nx), qq;
+            for (d = 0; d < noff; d++) for (qq = 0; qq < 3; qq++) {
+                double s = 0;
+                for (p = 0; p < np; p++) {
+                    long nd = lce_fem_node(fem, ii, pstep * p + offs[d], kk);
+                    s += f1[3 * nd + qq] - f0[3 * nd + qq];
                 }
+                R[(size_t)3 * n2 * d + 3 * a + qq] = np == 1 ? s : s / np;
             }
+        }
         for (a = 0; a < n2; a++) {
             int ii = (int)(a % nx), kk = (int)(a / nx), di, dk, qq;
             if (st->tanpos[3 * a] < 0) continue;
@@ -8347,40 +8422,65 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
                 if (k2 < 0 || k2 >= nz || k2 % 5 != ck || lce__fst_xcolour(i2, nx) != ci) continue;
                 b = i2 + (long)nx * k2;
                 if ((c = st->tanpos[3 * b + q]) < 0) continue;
-                for (qq = 0; qq < 3; qq++) {
-                    double df = ny > 1 ? up[3 * a + qq] : f1[3 * a + qq] - f0[3 * a + qq];
-                    double v = -0.5 * df / eps;  /* half of K_rc */
+                /* K entry (row r at plane p + offs[d], column c at plane p) = -R / eps; mode q's
+                   Hermitian part: H_rc += v e^{-i theta offs[d]} / 2 below the diagonal and its
+                   conjugate above, the diagonal's real part once */
+                for (qq = 0; qq < 3; qq++) for (d = 0; d < noff; d++) {
+                    double v = -0.5 * R[(size_t)3 * n2 * d + 3 * a + qq] / eps;  /* half of K_rc */
                     r = st->tanpos[3 * a + qq];
                     if (r == c) v *= 2;  /* the diagonal is measured once */
-                    if (r >= c) L[r * (bw + 1) + (r - c)] += v; else L[c * (bw + 1) + (c - r)] += v;
+                    for (mq = 0; mq < nq; mq++) {
+                        int t = (int)(((long)mq * offs[d] % ny + ny) % ny);
+                        double cs = st->tantw[2 * t], sn = st->tantw[2 * t + 1], *Hm = H + 2 * nh * mq;
+                        if (r > c) { Hm[r * (bw + 1) + (r - c)] += v * cs; Hm[nh + r * (bw + 1) + (r - c)] -= v * sn; }
+                        else if (r < c) { Hm[c * (bw + 1) + (c - r)] += v * cs; Hm[nh + c * (bw + 1) + (c - r)] += v * sn; }
+                        else Hm[r * (bw + 1)] += v * cs;
+                    }
                 }
                 break;  /* one node of this colour within two cells */
             }
         }
     }
-    for (i = 0; i < N; i++) if (L[i * (bw + 1)] > dmax) dmax = L[i * (bw + 1)];
-    {
-        /* band Cholesky L[r][r - c], from a copy so that a failure can be retried with a shift */
-        double *K = (double *)LCE_MALLOC((size_t)N * (bw + 1) * sizeof(double));
-        if (!K) { res = LCE_ERR_NOMEM; goto out; }
-        memcpy(K, L, (size_t)N * (bw + 1) * sizeof(double));
-        /* start from half the shift the last call needed (stages of a ramp need similar ones) */
-        shift = resume ? st->tanshift0 : st->tanshift > 0 ? 0.5 * st->tanshift : 0;
-        st->tanshift0 = shift;
-        for (tries = 0; tries < 60; tries++) {
-            if (tries || shift > 0) { memcpy(L, K, (size_t)N * (bw + 1) * sizeof(double)); for (i = 0; i < N; i++) L[i * (bw + 1)] += shift; }
-            if (lce__band_cholesky(L, N, bw)) break;
-            shift = shift == 0 ? 1e-4 * dmax : 2 * shift;
+    for (i = 0; i < N; i++) if (H[i * (bw + 1)] > dmax) dmax = H[i * (bw + 1)];
+    /* start from half the shift the last call needed (stages of a ramp need similar ones) */
+    shift = resume ? st->tanshift0 : st->tanshift > 0 ? 0.5 * st->tanshift : 0;
+    st->tanshift0 = shift;
+    for (tries = 0; tries < 60; tries++) {
+        /* every mode's band Cholesky with the same shift s I (the 3D tangent's K + s I), in double
+           (factors kept in float took (b3) from 328 evaluations to thousands: bulk 100 mu) */
+        int ok = 1, m0;
+        /* the shift is searched on mode 0 (the y-invariant fields: where a crease's softness is),
+           the other modes then factored with it, all again with a doubled shift if one fails */
+        for (m0 = 0; m0 < 2 && ok; m0++) {
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 1) reduction(&&:ok) if (nq > 2)
+#endif
+        for (mq = m0; mq < (m0 ? nq : 1); mq++) {
+            const double *Hr = H + 2 * nh * mq, *Hi = Hr + nh;
+            int real = lce__fst_tan_real(mq, ny);
+            long k;
+            double *W = st->tanL + (mq == 0 ? 0 : nh + 2 * nh * (mq - 1));
+            if (real) {
+                memcpy(W, Hr, (size_t)nh * sizeof(double));
+                if (shift > 0) for (k = 0; k < N; k++) W[k * (bw + 1)] += shift;
+                if (!lce__band_cholesky(W, N, bw)) ok = 0;
+            } else {
+                for (k = 0; k < nh; k++) { W[2 * k] = Hr[k]; W[2 * k + 1] = Hi[k]; }
+                if (shift > 0) for (k = 0; k < N; k++) W[2 * k * (bw + 1)] += shift;
+                if (!lce__band_cholesky_c(W, N, bw)) ok = 0;
+            }
         }
-        LCE_FREE(K);
-        if (tries == 60) goto out;  /* not positive definite even shifted: Fourier instead */
+        }
+        if (ok) break;
+        shift = shift == 0 ? 1e-4 * dmax : 2 * shift;
     }
+    if (tries == 60) goto out;  /* not positive definite even shifted: Fourier instead */
     if (!st->tanu && !(st->tanu = (double *)LCE_MALLOC(n3 * sizeof(double)))) { res = LCE_ERR_NOMEM; goto out; }
     if (u != st->tanu) memcpy(st->tanu, u, n3 * sizeof(double));
-    st->ntan = N; st->tanbw = bw; st->tanshift = shift;
+    st->ntan = N; st->tanbw = bw; st->tanshift = shift; st->ntanq = nq;
 out:
     if (resume) *evals = 0;   /* counted by the interrupted call already */
-    LCE_FREE(f0); LCE_FREE(f1); LCE_FREE(up);
+    LCE_FREE(f0); LCE_FREE(f1); LCE_FREE(up); LCE_FREE(R); LCE_FREE(H);
     return res;
 }
 
@@ -8394,28 +8494,61 @@ static int lce__fst_tangent_stale(const lce_fem_static_t *st, const lce_fem_t *f
     return 0;
 }
 
-static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *rin, double *z);
-/* ny = 1: out = K^-1 in. ny > 1: the y-invariant fields S (S^T K S)^-1 S^T in (S copies an
-   (x, z) field to every y), plus the Fourier inverse on the rest, Q P^-1 Q in with Q the
-   projection that removes the mean over y: the two act on complementary subspaces, so their sum
-   is symmetric positive definite */
-static void lce__fst_tangent_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *in, double *out)
+/* the modes' coefficients of v at the free dofs: v^_q = sum_j v(j) e^{-i theta_q j} (layout of tanx) */
+static void lce__fst_tan_analyse(const lce_fem_static_t *st, const lce_fem_t *fem, const double *v, double *co)
 {
-    long N = st->ntan, bw = st->tanbw, r, j, n3 = st->n3, a2, n2 = (long)fem->nx * fem->nz;
-    long nx = fem->nx, ny = fem->ny, sj = 3 * nx;   /* node (i, j, k) = i + nx j + nx ny k */
-    int q, jj;
-    const double *L = st->tanL;
-    double *x = st->tanx;
+    long N = st->ntan, nx = fem->nx, ny = fem->ny, a2, n2 = (long)fem->nx * fem->nz, off;
+    int q, mq, jj;
     for (a2 = 0; a2 < n2; a2++) {
-        const double *v = in + 3 * (a2 % nx + nx * ny * (a2 / nx));
+        const double *w = v + 3 * (a2 % nx + nx * ny * (a2 / nx));
         for (q = 0; q < 3; q++) {
             long p = st->tanpos[3 * a2 + q];
-            double sum = 0;
             if (p < 0) continue;
-            for (jj = 0; jj < ny; jj++) sum += v[sj * jj + q];
-            x[p] = sum;
+            for (mq = 0, off = 0; mq < st->ntanq; mq++) {
+                double re = 0, im = 0;
+                for (jj = 0; jj < ny; jj++) {
+                    int t = (int)((long)mq * jj % ny);
+                    double x = w[3 * nx * jj + q];
+                    re += x * st->tantw[2 * t]; im -= x * st->tantw[2 * t + 1];
+                }
+                if (lce__fst_tan_real(mq, (int)ny)) { co[off + p] = re; off += N; }
+                else { co[off + 2 * p] = re; co[off + 2 * p + 1] = im; off += 2 * N; }
+            }
         }
     }
+}
+
+/* out += the field of the modes' coefficients: (1/ny) sum over q and its conjugate ny - q of
+   co_q e^{i theta_q j}; fixed dofs set to 0 */
+static void lce__fst_tan_synth(const lce_fem_static_t *st, const lce_fem_t *fem, const double *co, double *out)
+{
+    long N = st->ntan, nx = fem->nx, ny = fem->ny, a2, n2 = (long)fem->nx * fem->nz, off;
+    int q, mq, jj;
+    for (a2 = 0; a2 < n2; a2++) {
+        double *w = out + 3 * (a2 % nx + nx * ny * (a2 / nx));
+        for (q = 0; q < 3; q++) {
+            long p = st->tanpos[3 * a2 + q];
+            if (p < 0) { for (jj = 0; jj < ny; jj++) w[3 * nx * jj + q] = 0.0; continue; }
+            for (jj = 0; jj < ny; jj++) {
+                double s = 0;
+                for (mq = 0, off = 0; mq < st->ntanq; mq++) {
+                    int t = (int)((long)mq * jj % ny);
+                    if (lce__fst_tan_real(mq, (int)ny)) { s += co[off + p] * st->tantw[2 * t]; off += N; }
+                    else {
+                        s += 2 * (co[off + 2 * p] * st->tantw[2 * t] - co[off + 2 * p + 1] * st->tantw[2 * t + 1]);
+                        off += 2 * N;
+                    }
+                }
+                w[3 * nx * jj + q] += ny == 1 ? s : s / (double)ny;
+            }
+        }
+    }
+}
+
+/* x = M^-1 x for the band Cholesky factor L of M (N rows, band width bw) */
+static void lce__band_solve(const double *L, long N, long bw, double *x)
+{
+    long r, j;
     for (r = 0; r < N; r++) {
         const double *Lr = L + r * (bw + 1);
         double v = x[r];
@@ -8429,34 +8562,68 @@ static void lce__fst_tangent_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
         x[r] = xr;
         for (j = j0; j < r; j++) x[j] -= Lr[r - j] * xr;
     }
-    if (ny == 1) {
-        for (j = 0; j < n3; j++) out[j] = st->tanpos[j] >= 0 ? x[st->tanpos[j]] : 0.0;
+}
+
+/* the same for the complex factor of lce__band_cholesky_c: L y = x, then L^H x = y */
+static void lce__band_solve_c(const double *L, long N, long bw, double *x)
+{
+    long r, j, w = bw + 1;
+    for (r = 0; r < N; r++) {
+        const double *Lr = L + 2 * r * w;
+        double vr = x[2 * r], vi = x[2 * r + 1];
+        for (j = (r - bw > 0 ? r - bw : 0); j < r; j++) {
+            const double *a = Lr + 2 * (r - j);
+            vr -= a[0] * x[2 * j] - a[1] * x[2 * j + 1]; vi -= a[0] * x[2 * j + 1] + a[1] * x[2 * j];
+        }
+        x[2 * r] = vr / Lr[0]; x[2 * r + 1] = vi / Lr[0];
+    }
+    for (r = N - 1; r >= 0; r--) {   /* x_j -= conj(L_rj) x_r */
+        const double *Lr = L + 2 * r * w;
+        double xr = x[2 * r] / Lr[0], xi = x[2 * r + 1] / Lr[0];
+        long j0 = r - bw > 0 ? r - bw : 0;
+        x[2 * r] = xr; x[2 * r + 1] = xi;
+        for (j = j0; j < r; j++) {
+            const double *a = Lr + 2 * (r - j);
+            x[2 * j] -= a[0] * xr + a[1] * xi; x[2 * j + 1] -= a[0] * xi - a[1] * xr;
+        }
+    }
+}
+
+static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *rin, double *z);
+/* the y-Fourier modes q < ntanq of in solved with the tangent's blocks, K^_q^-1 in^_q; when
+   these are all the modes (ny = 1: out = K^-1 in), that is all; else the Fourier inverse on the
+   other modes, Q P^-1 Q in with Q the projection that removes the tangent's modes: the two act
+   on complementary subspaces, so their sum is symmetric positive definite */
+static void lce__fst_tangent_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *in, double *out)
+{
+    long N = st->ntan, bw = st->tanbw, n3 = st->n3, tot = 0, i;
+    int mq, ny = fem->ny;
+    double *x = st->tanx, *co;
+    for (mq = 0; mq < st->ntanq; mq++) tot += lce__fst_tan_real(mq, ny) ? N : 2 * N;
+    co = x + tot;
+    lce__fst_tan_analyse(st, fem, in, x);
+    if (st->ntanq < ny / 2 + 1) memcpy(co, x, tot * sizeof(double));
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 1) if (st->ntanq > 1)
+#endif
+    for (mq = 0; mq < st->ntanq; mq++) {   /* mode 0 real, 1 .. complex, the last real if 2 q = ny */
+        long nh = N * (bw + 1), moff = mq == 0 ? 0 : nh + 2 * nh * (mq - 1), xoff = mq == 0 ? 0 : N + 2 * N * (mq - 1);
+        if (lce__fst_tan_real(mq, ny)) lce__band_solve(st->tanL + moff, N, bw, x + xoff);
+        else lce__band_solve_c(st->tanL + moff, N, bw, x + xoff);
+    }
+    if (st->ntanq == ny / 2 + 1) {
+        memset(out, 0, n3 * sizeof(double));
+        lce__fst_tan_synth(st, fem, x, out);
         return;
     }
-    {
-        double *w = st->tanw;
-        memcpy(w, in, n3 * sizeof(double));
-        for (a2 = 0; a2 < n2; a2++) {   /* Q in */
-            double *v = w + 3 * (a2 % nx + nx * ny * (a2 / nx));
-            for (q = 0; q < 3; q++) {
-                double mean = 0;
-                for (jj = 0; jj < ny; jj++) mean += v[sj * jj + q];
-                mean /= (double)ny;
-                for (jj = 0; jj < ny; jj++) v[sj * jj + q] -= mean;
-            }
-        }
-        lce__fst_fourier_apply(st, fem, w, out);
-        for (a2 = 0; a2 < n2; a2++) {   /* Q P^-1 Q in + S x */
-            double *v = out + 3 * (a2 % nx + nx * ny * (a2 / nx));
-            for (q = 0; q < 3; q++) {
-                long p = st->tanpos[3 * a2 + q];
-                double mean = 0, cx = p >= 0 ? x[p] : 0.0;
-                for (jj = 0; jj < ny; jj++) mean += v[sj * jj + q];
-                mean /= (double)ny;
-                for (jj = 0; jj < ny; jj++) v[sj * jj + q] = p >= 0 ? v[sj * jj + q] - mean + cx : 0.0;
-            }
-        }
-    }
+    /* w = Q in = in - (its tangent modes); out = P^-1 w; out = Q out + (the solved modes) */
+    memcpy(st->tanw, in, n3 * sizeof(double));
+    for (i = 0; i < tot; i++) co[i] = -co[i];
+    lce__fst_tan_synth(st, fem, co, st->tanw);
+    lce__fst_fourier_apply(st, fem, st->tanw, out);
+    lce__fst_tan_analyse(st, fem, out, co);
+    for (i = 0; i < tot; i++) co[i] = x[i] - co[i];
+    lce__fst_tan_synth(st, fem, co, out);
 }
 
 /* out = P^-1 in (out may alias in only for the diagonal preconditioners) */
@@ -8863,7 +9030,7 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
     memset(fem->v, 0, n3 * sizeof(double));
     fem->fail.why = LCE_OK; fem->fail.tet = -1;
     ev0 = st->evals; step0 = fem->steps;
-    st->ntan = 0;
+    st->ntan = 0; st->tanq_max = so.tangent_modes;
     if (so.precond == 5 && st->method != LCE_FEM_STATIC_FIRE2) {
         long ev = 0;
         r = lce__fst_tangent_setup(st, fem, m, &ev);

@@ -640,7 +640,7 @@ static int run_stages(run *R, int mid)
         }
         /* the stage's step budget counts from its start: a resumed stage keeps what is left */
         R->solve.method = (lce_fem_method)R->method;
-        R->solve.tangent = R->sc.precond;
+        R->solve.tangent = !R->sc.precond ? 0 : R->sc.tangent_modes > 0 ? R->sc.tangent_modes : -1;
         R->solve.max_steps = R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
         mid = 0;
         r = lce_fem_relax(&R->fem, &R->mat, &R->solve, &st);
@@ -689,12 +689,16 @@ static int run_stages(run *R, int mid)
             return CLI_FAIL;
         }
         if (R->log) {
+            char pre[48] = "";
+            if (R->sc.precond && R->sc.tangent_modes == 1) snprintf(pre, sizeof pre, " precond=tangent");
+            else if (R->sc.precond && R->sc.tangent_modes == 0) snprintf(pre, sizeof pre, " precond=tangent modes=all");
+            else if (R->sc.precond) snprintf(pre, sizeof pre, " precond=tangent modes=%d", R->sc.tangent_modes);
             fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld evals=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs%s\n",
                     s + 1, param_name(R), R->params[s], choice_name(ch_solver, R->method),
                     r != LCE_OK ? "NOT-CONVERGED" : st.converged == 2 ? "converged-energy" : "converged", R->fem.steps,
                     R->fem.steps + (R->method == LCE_FEM_STATIC ? 0 : 1), /* the static solver counts evaluations as steps */
                     R->rec[R->nrec - 1].epv, ampt, st.fres, pat.mode[0].wavelength / R->fem.L[2], pat.mode[0].angle,
-                    pat.mode[0].mx, pat.mode[0].my, now_s() - t0, R->sc.precond ? " precond=tangent" : "");
+                    pat.mode[0].mx, pat.mode[0].my, now_s() - t0, pre);
             fflush(R->log);
         }
         if (r == LCE_ERR_NOCONV)

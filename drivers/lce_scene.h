@@ -34,6 +34,7 @@ typedef struct scene {
     double unload_to;
     int solver;                  /* SOLVER_AUTO or an lce_fem_method */
     int precond;                 /* static solver: 0 Fourier, 1 the exact tangent (lce.h 8.3b) */
+    int tangent_modes;           /* with the tangent in 3D: y-Fourier modes q < N in it (0: all) */
     double rho, dt_factor, damping, ftol, ketol, etol;
     long etol_window;
     long max_steps;
@@ -129,6 +130,7 @@ static const key_t keys[] = {
     K("ftol", ftol, T_DBL, "1e-6", NULL, 0, 1, OPEN_LO, NULL, "converged when max nodal force / (mu hbar^2) < ftol (1e-8 near an instability)"),
     K("ketol", ketol, T_DBL, "1e-14", NULL, 0, 1, OPEN_LO, NULL, "... and kinetic energy / (mu V) < ketol"),
     K("precond", precond, T_ENUM, "fourier", NULL, 0, 0, 0, ch_precond, "static solver: fourier (the flat slab's stiffness) or tangent (the exact tangent, in 3D on the y-invariant fields and Fourier on the rest; rebuilt when the state moves; not with contact; auto then stays static)"),
+    K("tangent_modes", tangent_modes, T_INT, "1", NULL, 0, 100000, 0, NULL, "with precond = tangent in 3D: the tangent on the y-Fourier modes q < N (1: the y-invariant fields, Fourier on the rest; 0: all ny/2 + 1 modes): more modes, fewer evaluations, each costlier (lce.h 8.3b)"),
     K("etol", etol, T_DBL, "0", NULL, 0, 1, 0, NULL, "static: also converged when E fell by < etol |E| over etol_window evaluations (0 = off; relaxed laws at f = 1)"),
     K("etol_window", etol_window, T_LONG, "500", NULL, 1, 1e9, 0, NULL, "evaluations of the etol window"),
     K("max_steps", max_steps, T_LONG, "200000", NULL, 1, 1000000000, 0, NULL, "step limit per stage (then the stage is logged as not converged)"),
@@ -368,6 +370,8 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
         SCENE_ERR(given(s, "contact"), "contact has no effect with top = clamped (no free surface)");
     if (s->precond && (s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE))
         SCENE_ERR(given(s, "precond"), "precond has no effect with solver = %s (only the static solver is preconditioned)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
+    if (!s->precond && given(s, "tangent_modes"))
+        SCENE_ERR(given(s, "tangent_modes"), "tangent_modes has no effect without precond = tangent");
     if (s->precond && s->contact > 0)
         SCENE_ERR(given(s, "precond"), "precond = tangent does not combine with contact (the contacts' coupling is not local)");
     if (s->volumetric == LCE_FEM_VOL_ELEMENT && s->vol_element > 0)

@@ -5,7 +5,8 @@
    of scenes/default.scene, (e) = (b) on that 3D mesh (b3). Prints: problem, solver, force evaluations, wall time, residual, E/V,
    ratios of evaluations and time to damped dynamics. Usage: bench_static [abcd] [solver ids]
    (ids: -1 damped, -2 fire, 0 lbfgs, 1 cg, 2 fire2, 3 newton, 4 lbfgs with the exact tangent
-   preconditioner (precond = 5, plane strain; its evaluations include the 76 that build it); env MEM, PRE, MAXSTEP, DTMAX set the
+   preconditioner (precond = 5; in 3D on the y-invariant fields; its evaluations include the 76 that build it), 5 lbfgs-ty
+   the same on every y-Fourier mode (TMODES = n: the first n, tangent_modes); env MEM, PRE, MAXSTEP, DTMAX set the
    static options, DAMP and DTF the damping gamma and step factor c of damped dynamics and FIRE,
    MON=n prints the residual every n iterations). Default: a, b, a3, b3. */
 #define _POSIX_C_SOURCE 200809L
@@ -53,8 +54,10 @@ static run_t solve(lce_fem_t *fem, const lce_material_t *m, int solver, double f
     } else {
         lce_fem_static_options_t sp = lce_fem_static_options_default();
         lce_fem_static_t S;
-        sp.method = solver == 4 ? LCE_FEM_STATIC_LBFGS : solver;
-        if (solver == 4) sp.precond = 5;
+        sp.method = solver >= 4 ? LCE_FEM_STATIC_LBFGS : solver;
+        if (solver >= 4) sp.precond = 5;
+        /* 5: the tangent on every y-Fourier mode (TMODES = n: on the first n) */
+        if (solver == 5) sp.tangent_modes = getenv("TMODES") ? atoi(getenv("TMODES")) : 0;
         if (getenv("MEM")) sp.memory = atoi(getenv("MEM"));
         if (getenv("PRE")) sp.precond = atoi(getenv("PRE"));
         if (getenv("DTMAX")) sp.fire_dtmax = atof(getenv("DTMAX"));
@@ -72,7 +75,7 @@ static run_t solve(lce_fem_t *fem, const lce_material_t *m, int solver, double f
 
 static const char *sname(int s)
 {
-    return s == -1 ? "damped" : s == -2 ? "fire" : s == 0 ? "lbfgs" : s == 1 ? "cg" : s == 2 ? "fire2" : s == 3 ? "newton" : "lbfgs-t";
+    return s == -1 ? "damped" : s == -2 ? "fire" : s == 0 ? "lbfgs" : s == 1 ? "cg" : s == 2 ? "fire2" : s == 3 ? "newton" : s == 4 ? "lbfgs-t" : "lbfgs-ty";
 }
 
 static void row(const char *prob, int s, run_t R, const run_t *ref)
@@ -99,7 +102,7 @@ static void set_solvers(int n, const int *list)
     for (q = 0; q < n; q++) solvers[q] = list[q];
 }
 static const int all_solvers[7] = {-1, -2, 0, 4, 3, 1, 2}, main_solvers[3] = {-1, 0, 3}, crease_solvers[5] = {-1, -2, 0, 4, 3},
-                 relaxed_solvers[2] = {-1, 0}, crease3_solvers[3] = {-1, 0, 4};
+                 relaxed_solvers[2] = {-1, 0}, crease3_solvers[4] = {-1, 0, 4, 5};
 
 /* the 2.40 creased state of mesh o, cached in ck: grown at 2.45 from noise 0.03 h by solver s1,
    relaxed at 2.40 by s2 to 1e-10; prints its amplitude */
@@ -208,7 +211,7 @@ int main(int argc, char **argv)
         lce_fem_create(&fem, &o);
         creased_state(&fem, &m, "build/bench_static_e240.ckpt", 4, 4);
         m.lambda_s = 2.45;
-        set_solvers(3, crease3_solvers);
+        set_solvers(4, crease3_solvers);
         problem("(b3) creased 30x15x31", o, &m, fem.u, 1e-8, 400000);
         lce_fem_free(&fem);
     }

@@ -449,7 +449,7 @@ static void test_etol(void)
     lce_fem_free(&fem);
 }
 
-/* tangent preconditioner (precond = 5): the coloured, banded K (ny > 1: S^T K S, S copying an
+/* tangent preconditioner (precond = 5): the coloured, banded K (ny > 1: S^T K S / ny, S copying an
    (x, z) field to every y) equals the force differences along random directions (so no column
    landed in the wrong place and the diagonal is whole); the minimisation reaches the Fourier
    route's energy with the build counted; interrupted after the build, packed and resumed it is
@@ -499,7 +499,7 @@ static void test_tangent(void)
             double *y = (double *)calloc(N, sizeof(double));
             for (r = 0; r < N; r++) for (j = r; j < N && j <= r + bw; j++) y[r] += S.tanL[j * (bw + 1) + (j - r)] * w[j];
             for (r = 0; r < N; r++) for (j = (r - bw > 0 ? r - bw : 0); j <= r; j++) Kv[r] += S.tanL[r * (bw + 1) + (r - j)] * y[j];
-            for (r = 0; r < N; r++) Kv[r] -= S.tanshift * w[r];
+            for (r = 0; r < N; r++) Kv[r] = ny * (Kv[r] - S.tanshift * w[r]);   /* the block is S^T K S / ny */
             free(y);
         }
         for (i = 0; i < n2; i++) for (r = 0; r < 3; r++) if (S.tanpos[3 * i + r] >= 0) {
@@ -545,6 +545,71 @@ static void test_tangent(void)
     }
 }
 
+/* the tangent on the y-Fourier modes (tangent_modes 0 = all, 2). On a Kuhn-split mesh (the same
+   tets in every cell: invariant under a shift by one plane) in a state uniform along y, the
+   block-circulant H0 inverts K + s I: H0 ((K + s) v) = v for random 3D v, K v by central force
+   differences; ny = 10 (planes 0 and 5 perturbed together), 6 (one plane) and 3 (< 5: couplings
+   that wrap add). The default mirrored split repeats only every two planes (its tangent's modes
+   are the mean of the two): there, and with 2 modes and the Fourier part on the rest, H0 is
+   symmetric positive definite, a.H0 b = b.H0 a, a.H0 a > 0 */
+static void test_tangent_modes(void)
+{
+    int pass;
+    for (pass = 0; pass < 5; pass++) {
+        int nyy = pass == 0 || pass >= 3 ? 10 : pass == 1 ? 6 : 3;
+        lce_fem_t fem;
+        lce_fem_mesh_options_t o = mesh(0.1, 0.1 * nyy / 12, 0.1, 12, nyy, 9);
+        lce_material_t m = nhs(2.0);
+        lce_fem_static_options_t sp = lce_fem_static_options_default();
+        lce_fem_static_t S;
+        long n3, i, a, ev = 0;
+        double *v, *fp, *fm, *up, *r, *z, *z2, E, e, err = 0, ref = 0;
+        int nx = o.n[0], jj, k, q;
+        lce_rng_t rng;
+        if (pass < 3) o.split = LCE_FEM_SPLIT_KUHN;
+        lce_fem_create(&fem, &o);
+        noise(&fem, 0.003, 7);
+        for (i = 0; i < nx; i++) for (k = 0; k < o.n[2]; k++) for (jj = 1; jj < nyy; jj++)   /* uniform along y */
+            for (q = 0; q < 3; q++) fem.u[3 * lce_fem_node(&fem, (int)i, jj, k) + q] = fem.u[3 * lce_fem_node(&fem, (int)i, 0, k) + q];
+        n3 = 3 * fem.nnodes;
+        sp.precond = 5; sp.tangent_modes = pass == 4 ? 2 : 0;
+        CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
+        CHECK(lce__fst_fourier_setup(&S, &fem, &m) == LCE_OK);
+        CHECK(lce__fst_tangent_setup(&S, &fem, &m, &ev) == LCE_OK && S.ntan > 0);
+        CHECK_MSG(S.ntanq == (pass == 4 ? 2 : nyy / 2 + 1), "tangent modes: %d (ny %d)", S.ntanq, nyy);
+        CHECK_MSG(ev == (5 + nx % 5) * 5 * 3 + 1, "tangent build with %d modes: %ld evaluations", S.ntanq, ev);
+        v = (double *)calloc(n3, sizeof(double)); fp = (double *)malloc(n3 * sizeof(double));
+        fm = (double *)malloc(n3 * sizeof(double)); up = (double *)malloc(n3 * sizeof(double));
+        r = (double *)calloc(n3, sizeof(double)); z = (double *)calloc(n3, sizeof(double));
+        z2 = (double *)calloc(n3, sizeof(double));
+        lce_rng_seed(&rng, 11);
+        for (a = 0; a < fem.nnodes; a++) if (!lce_fem_node_fixed(&fem, a)) for (q = 0; q < 3; q++) v[3 * a + q] = lce_rng_uniform(&rng) - 0.5;
+        if (pass < 3) {
+            e = 1e-6 * fem.h[2];
+            for (q = 0; q < 2; q++) {
+                for (i = 0; i < n3; i++) up[i] = fem.u[i] + (q ? -e : e) * v[i];
+                lce_fem_forces(&fem, &m, up, q ? fm : fp, &E);
+            }
+            for (i = 0; i < n3; i++) r[i] = -(fp[i] - fm[i]) / (2 * e) + S.tanshift * v[i];
+            lce__fst_tangent_apply(&S, &fem, r, z);
+            for (i = 0; i < n3; i++) { err = fmax(err, fabs(z[i] - v[i])); ref = fmax(ref, fabs(v[i])); }
+            CHECK_MSG(err <= 1e-5 * ref, "tangent modes (ny %d, %d modes): H0 (K + s) v - v %.3e of %.3e (shift %.2e)",
+                      nyy, S.ntanq, err, ref, S.tanshift);
+        } else {
+            double ab, ba;
+            for (a = 0; a < fem.nnodes; a++) if (!lce_fem_node_fixed(&fem, a)) for (q = 0; q < 3; q++) r[3 * a + q] = lce_rng_uniform(&rng) - 0.5;
+            lce__fst_tangent_apply(&S, &fem, v, z);
+            lce__fst_tangent_apply(&S, &fem, r, z2);
+            ab = lce__fst_dot(r, z, n3); ba = lce__fst_dot(v, z2, n3);
+            CHECK_MSG(fabs(ab - ba) <= 1e-12 * fabs(ab) && lce__fst_dot(v, z, n3) > 0 && lce__fst_dot(r, z2, n3) > 0,
+                      "tangent %d modes (mirrored split): a.H0 b %.15g, b.H0 a %.15g", S.ntanq, ab, ba);
+        }
+        lce_fem_static_free(&S);
+        free(v); free(fp); free(fm); free(up); free(r); free(z); free(z2);
+        lce_fem_free(&fem);
+    }
+}
+
 int main(void)
 {
     test_fft();
@@ -558,5 +623,6 @@ int main(void)
     test_resume_and_count();
     test_etol();
     test_tangent();
+    test_tangent_modes();
     return TEST_REPORT();
 }
