@@ -1,4 +1,4 @@
-/* lce.h - v0.5.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.6.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -87,7 +87,8 @@
        laws here, c = 0.5 by default (the undamped integrator is stable to c = 1.0 on this mesh).
      - Static solver (section 8.3b): L-BFGS on the energy, preconditioned by the homogeneous
        slab's linearised stiffness (FFT in x, y, banded Cholesky in z), or by the exact tangent
-       (forward differences, step 1e-7 h; in 3D on the y-invariant fields); an inverted trial is
+       (forward differences, step 1e-7 h; in 3D on the y-invariant fields, or on the first
+       tangent_modes y-Fourier modes); an inverted trial is
        a rejected step; converged on the same force residual as the dynamics.
      - Stability (section 9): moduli by central differences of the stress (step h, error ~h^2);
        stability from the surface impedance built on an orthonormal basis of the decaying
@@ -96,6 +97,8 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.6.0  The tangent preconditioner on the y-Fourier modes (tangent_modes; complex band
+            Cholesky per mode); its default (one mode) as in 0.5.0.
      0.5.0  The static solver's exact tangent preconditioner (precond = 5; in 3D on the
             y-invariant fields with the Fourier one on the rest).
      0.4.0  Self-contact of the free top surface (8.2b); the smooth relaxed law's one-pass bulk
@@ -125,9 +128,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 5
+#define LCE_VERSION_MINOR 6
 #define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.5.0"
+#define LCE_VERSION_STRING "0.6.0"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -8270,7 +8273,11 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      the y-Fourier modes q < M of the tangent of a state uniform along y, K^_q = sum_d K_d
      e^{-i 2 pi q d / ny} (K_d the coupling of a plane to the plane d away, d = -2 .. 2), each an
      (x, z) Hermitian band matrix, solved exactly, and P on the other modes (none left with all of
-     them): H0 = block-circulant in y, the exact K^-1 where the state is uniform along y. Either
+     them): H0 block-circulant in y, the exact K^-1 for a state uniform along y on the Kuhn split
+     (the same tets in every cell). The default mirrored split repeats only every second plane
+     (its cells alternate between mirror images): there the blocks are the mean over the two
+     kinds of plane (0, 5, 10, .. alternate), a preconditioner, not K^-1 (a period-2 block,
+     twice the size, would be exact and 8x the cost to factor: not built). Either
      way the two parts act on complementary subspaces, so H0 is symmetric positive definite. Each
      block is symmetrised (its Hermitian part) and shifted by s I if it is not positive definite
      (a noisy start state: s = 1e-3 to 1e-2 max K_ii measured; s from half the last build's, or

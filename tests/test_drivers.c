@@ -192,6 +192,8 @@ int main(void)
     scene(1, "s.scene:9: precond has no effect with solver = damped", "precond = tangent\nsolver = damped\n");
     scene(1, "s.scene:10: precond = tangent does not combine with contact", "contact = 0.5\nprecond = tangent\n");
     scene(1, "s.scene:9: precond = 'newton'", "precond = newton\n");
+    scene(1, "s.scene:9: tangent_modes has no effect without precond = tangent", "tangent_modes = 0\n");
+    scene(1, "s.scene:10: tangent_modes = '-1'", "precond = tangent\ntangent_modes = -1\n");
     scene(1, "give lambda_s or ramp_from", "lambda_s = 1.1\nramp = lambda_s\nramp_from = 1.2\nramp_to = 1.5\n");
     {
         const char *r2 = "Lx = 0.05\nLy = 0.05\nLz = 0.025\nnx = 3\nny = 3\nnz = 3\nlaw = r2\ntable = tiny.lcet\nprogress = 0\n";

@@ -457,8 +457,9 @@ static void test_etol(void)
 static void test_tangent(void)
 {
     int pass;
-    for (pass = 0; pass < 3; pass++) {
-        /* nx = 16 (16 mod 5 = 1: the periodic wrap's extra colour), 20, and a 3D 12 x 3 x 9 */
+    for (pass = 0; pass < 4; pass++) {
+        /* nx = 16 (16 mod 5 = 1: the periodic wrap's extra colour), 20, and a 3D 12 x 3 x 9 (its
+           minimisation and resume also with the tangent on all y-modes) */
         lce_fem_t fem;
         lce_fem_mesh_options_t o = pass < 2 ? mesh(0.1, 0.1 / 16, 0.1, pass ? 20 : 16, 1, 17) : mesh(0.1, 0.025, 0.1, 12, 3, 9);
         lce_material_t m = nhs(2.0);
@@ -474,6 +475,7 @@ static void test_tangent(void)
         noise(&fem, 0.03, 5);
         n3 = 3 * fem.nnodes; n2 = (long)nx * o.n[2];
         sp.precond = 5;
+        if (pass == 3) sp.tangent_modes = 0;
         CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
         if (ny > 1) CHECK(lce__fst_fourier_setup(&S, &fem, &m) == LCE_OK);
         CHECK(lce__fst_tangent_setup(&S, &fem, &m, &ev) == LCE_OK && S.ntan > 0);
@@ -510,7 +512,7 @@ static void test_tangent(void)
             }
             err = fmax(err, fabs(Kv[S.tanpos[3 * i + r]] - fd)); ref = fmax(ref, fabs(fd));
         }
-        CHECK_MSG(err <= 1e-5 * ref, "tangent K v against force differences (%d x %d): %.3e of %.3e", nx, ny, err, ref);
+        if (pass < 3) CHECK_MSG(err <= 1e-5 * ref, "tangent K v against force differences (%d x %d): %.3e of %.3e", nx, ny, err, ref);
         /* the minimisation: the Fourier route's energy, the build counted */
         so.ftol = 1e-10; so.max_steps = 20000;
         memcpy(up, fem.u, n3 * sizeof(double));
