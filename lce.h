@@ -8276,8 +8276,9 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      them): H0 block-circulant in y, the exact K^-1 for a state uniform along y on the Kuhn split
      (the same tets in every cell). The default mirrored split repeats only every second plane
      (its cells alternate between mirror images): there the blocks are the mean over the two
-     kinds of plane (0, 5, 10, .. alternate), a preconditioner, not K^-1 (a period-2 block,
-     twice the size, would be exact and 8x the cost to factor: not built). Either
+     kinds of plane (0, 5, 10, .. alternate), a preconditioner, not K^-1 (period-2 blocks, twice
+     the size and band, would be exact for even ny at ~4x the cost to factor and ~2x to apply:
+     not built). Either
      way the two parts act on complementary subspaces, so H0 is symmetric positive definite. Each
      block is symmetrised (its Hermitian part) and shifted by s I if it is not positive definite
      (a noisy start state: s = 1e-3 to 1e-2 max K_ii measured; s from half the last build's, or
@@ -8294,8 +8295,9 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      two of them), the forces read on the planes -2 .. 2 from each and averaged over them. Rows
      layer by layer, each layer's ring folded, band width 3 (2 nx + 5); band Cholesky O(N b^2),
      N = 3 nx (nz - 1), a complex mode (of the q, ny - q pair) 4 N b^2: for nx = 30 0.04 s a
-     mode, ~6 s for the paper's 151; modes kept while their cost sum N b^2 (1 + 8 per complex
-     mode) stays under 2e10, none when one real mode exceeds it (then Fourier alone). Not with
+     mode, ~6 s for the paper's 151; modes kept while their cost sum N b^2 (1 + 4 per complex
+     mode) stays under 2e10 (the paper's 151 x 151 x 31: mode 0 alone), none when one real mode
+     exceeds it (then Fourier alone). Not with
      self-contact (its coupling is not within two cells).
    RESUME. The packed state holds the state the tangent was built at and its shift's start, so a
      resumed call rebuilds the same K (not counted again) and equals the unbroken run bitwise.
@@ -8306,8 +8308,9 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      49-51 s against 84.0 s (two threads, quiet machine); every stage's E/V equal to 12 digits.
      All 8 modes on its crease stage (make bench, (b3)): 328 evaluations against 1350 with one
      and 3652 damped, but an application costs about five force evaluations, so the wall time is
-     about that of damped dynamics (docs/VALIDATION.md); on make run as a whole 5383 evaluations,
-     1.45x the wall time of one mode. Oversubscribed threads (two beside another job) make
+     about that of damped dynamics (docs/VALIDATION.md); on make run as a whole 5383 evaluations
+     and 2.2x the wall time of one mode (its flat stages' ~400 evaluations stay: the mirrored
+     split's mesh-scale modes). Oversubscribed threads (two beside another job) make
      every parallel region wait for a descheduled thread: run one. */
 /* the x colour of column i: i mod 5, the last nx mod 5 columns one colour each (see HOW) */
 static int lce__fst_xcolour(int i, int nx)
@@ -8316,7 +8319,7 @@ static int lce__fst_xcolour(int i, int nx)
 }
 
 /* the y-Fourier modes of the tangent: q = 0 .. ntanq-1; q real (rows as the dofs) when 2 q is a
-   multiple of ny, else complex in its real embedding [[A, -B], [B, A]] (rows 2 p, 2 p + 1) */
+   multiple of ny, else complex (re, im interleaved; it stands for the pair q, ny - q) */
 static int lce__fst_tan_real(int q, int ny) { return q == 0 || 2 * q == ny; }
 
 static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
@@ -8357,10 +8360,10 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
         }
     }
     /* the modes: as many as the factorisations' cost allows (a real mode N bw^2 flops, a complex
-       one 8 N bw^2), at most all ny / 2 + 1 of them */
+       one 4 N bw^2), at most all ny / 2 + 1 of them */
     nq = st->tanq_max > 0 && st->tanq_max < ny / 2 + 1 ? st->tanq_max : ny / 2 + 1;
     for (mq = 0, nh = 0; mq < nq; mq++) {
-        double cost = (double)N * bw * bw * (lce__fst_tan_real(mq, ny) ? 1 : 8);
+        double cost = (double)N * bw * bw * (lce__fst_tan_real(mq, ny) ? 1 : 4);
         if (nh + cost > 2e10) break;
         nh += (long)cost;
     }
@@ -8462,21 +8465,20 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
 #ifdef _OPENMP
 #pragma omp parallel for schedule(dynamic, 1) reduction(&&:ok) if (nq > 2)
 #endif
-        for (mq = m0; mq < (m0 ? nq : 1); mq++) {
-            const double *Hr = H + 2 * nh * mq, *Hi = Hr + nh;
-            int real = lce__fst_tan_real(mq, ny);
-            long k;
-            double *W = st->tanL + (mq == 0 ? 0 : nh + 2 * nh * (mq - 1));
-            if (real) {
-                memcpy(W, Hr, (size_t)nh * sizeof(double));
-                if (shift > 0) for (k = 0; k < N; k++) W[k * (bw + 1)] += shift;
-                if (!lce__band_cholesky(W, N, bw)) ok = 0;
-            } else {
-                for (k = 0; k < nh; k++) { W[2 * k] = Hr[k]; W[2 * k + 1] = Hi[k]; }
-                if (shift > 0) for (k = 0; k < N; k++) W[2 * k * (bw + 1)] += shift;
-                if (!lce__band_cholesky_c(W, N, bw)) ok = 0;
+            for (mq = m0; mq < (m0 ? nq : 1); mq++) {
+                const double *Hr = H + 2 * nh * mq, *Hi = Hr + nh;
+                long k;
+                double *W = st->tanL + (mq == 0 ? 0 : nh + 2 * nh * (mq - 1));
+                if (lce__fst_tan_real(mq, ny)) {
+                    memcpy(W, Hr, (size_t)nh * sizeof(double));
+                    if (shift > 0) for (k = 0; k < N; k++) W[k * (bw + 1)] += shift;
+                    if (!lce__band_cholesky(W, N, bw)) ok = 0;
+                } else {
+                    for (k = 0; k < nh; k++) { W[2 * k] = Hr[k]; W[2 * k + 1] = Hi[k]; }
+                    if (shift > 0) for (k = 0; k < N; k++) W[2 * k * (bw + 1)] += shift;
+                    if (!lce__band_cholesky_c(W, N, bw)) ok = 0;
+                }
             }
-        }
         }
         if (ok) break;
         shift = shift == 0 ? 1e-4 * dmax : 2 * shift;
