@@ -861,7 +861,7 @@ typedef struct lce_fem_static {
     long ntan, tanbw;               /* free dofs, band width of their tangent (0: not in use) */
     long *tanpos;                   /* dof -> row (-1: fixed), 3 nnodes */
     double *tanL;                   /* band Cholesky factors of the modes */
-    double *tanx, *tanw;            /* work, 4 ntan ntanq and n3 */
+    double *tanx, *tanw;            /* work, (2 ntan + 4) ntanq and n3 */
     double *tantw;                  /* cos, sin (2 pi j / ny), j < ny */
     int ntanq;                      /* y-Fourier modes q = 0 .. ntanq - 1 in the tangent */
     int tanq_max;                   /* at most this many (<= 0: all); from tangent_modes */
@@ -8306,7 +8306,7 @@ static lce_result lce__fst_blocks_setup(lce_fem_static_t *st, const lce_fem_t *f
      preconditioner on the rest, the y sums. Measured on make run's scene (30 x 15 x 31): 11,006
      evaluations against 40,578 with the Fourier one and damped dynamics on the creased stages,
      49-51 s against 84.0 s (two threads, quiet machine); every stage's E/V equal to 12 digits.
-     All 8 modes on its crease stage (make bench, (b3)): 328 evaluations against 1350 with one
+     All 8 modes on its crease stage (make bench, (b3)): 337 evaluations against 1354 with one
      and 3652 damped, but an application costs about five force evaluations, so the wall time is
      about that of damped dynamics (docs/VALIDATION.md); on make run as a whole 5383 evaluations
      and 2.2x the wall time of one mode (its flat stages' ~400 evaluations stay: the mirrored
@@ -8382,7 +8382,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
     else { pstep = 5; np = 1; noff = ny; for (d = 0; d < ny; d++) offs[d] = d; }
     LCE_FREE(st->tanL); LCE_FREE(st->tanx); LCE_FREE(st->tanw); LCE_FREE(st->tantw);
     st->tanL = (double *)LCE_MALLOC((size_t)tot * sizeof(double));
-    st->tanx = (double *)LCE_MALLOC((size_t)4 * N * nq * sizeof(double));
+    st->tanx = (double *)LCE_MALLOC((size_t)(2 * N + 4) * nq * sizeof(double));   /* solves, two columns' coefficients */
     st->tantw = (double *)LCE_MALLOC((size_t)2 * ny * sizeof(double));
     st->tanw = !full ? (double *)LCE_MALLOC(n3 * sizeof(double)) : NULL;
     if (!st->tanL || !st->tanx || !st->tantw || (!full && !st->tanw)) { res = LCE_ERR_NOMEM; goto out; }
@@ -8503,53 +8503,55 @@ static int lce__fst_tangent_stale(const lce_fem_static_t *st, const lce_fem_t *f
     return 0;
 }
 
-/* the modes' coefficients of v at the free dofs: v^_q = sum_j v(j) e^{-i theta_q j} (layout of tanx) */
-static void lce__fst_tan_analyse(const lce_fem_static_t *st, const lce_fem_t *fem, const double *v, double *co)
+/* one column of the field (a dof of the (x, z) lattice at every y: v[sj j], j < ny) and its
+   modes' coefficients c (mode 0, then re, im of each complex mode, then the real q = ny/2):
+   analysis c_q = sum_j v(j) e^{-i theta_q j}, and synthesis v(j) += s sum over q and its
+   conjugate ny - q of c_q e^{i theta_q j} */
+static void lce__fst_tan_col_analyse(const lce_fem_static_t *st, int ny, const double *v, long sj, double *c)
 {
-    long N = st->ntan, nx = fem->nx, ny = fem->ny, a2, n2 = (long)fem->nx * fem->nz, off;
-    int q, mq, jj;
-    for (a2 = 0; a2 < n2; a2++) {
-        const double *w = v + 3 * (a2 % nx + nx * ny * (a2 / nx));
-        for (q = 0; q < 3; q++) {
-            long p = st->tanpos[3 * a2 + q];
-            if (p < 0) continue;
-            for (mq = 0, off = 0; mq < st->ntanq; mq++) {
-                double re = 0, im = 0;
-                for (jj = 0; jj < ny; jj++) {
-                    int t = (int)((long)mq * jj % ny);
-                    double x = w[3 * nx * jj + q];
-                    re += x * st->tantw[2 * t]; im -= x * st->tantw[2 * t + 1];
-                }
-                if (lce__fst_tan_real(mq, (int)ny)) { co[off + p] = re; off += N; }
-                else { co[off + 2 * p] = re; co[off + 2 * p + 1] = im; off += 2 * N; }
-            }
+    int mq, jj, t, k = 1;
+    double sum = 0;
+    for (jj = 0; jj < ny; jj++) sum += v[sj * jj];
+    c[0] = sum;
+    for (mq = 1; mq < st->ntanq; mq++) {
+        double re = 0, im = 0;
+        for (jj = 0, t = 0; jj < ny; jj++) {
+            re += v[sj * jj] * st->tantw[2 * t]; im -= v[sj * jj] * st->tantw[2 * t + 1];
+            t += mq; if (t >= ny) t -= ny;
         }
+        c[k++] = re;
+        if (!lce__fst_tan_real(mq, ny)) c[k++] = im;
     }
 }
 
-/* out += the field of the modes' coefficients: (1/ny) sum over q and its conjugate ny - q of
-   co_q e^{i theta_q j}; fixed dofs set to 0 */
-static void lce__fst_tan_synth(const lce_fem_static_t *st, const lce_fem_t *fem, const double *co, double *out)
+static void lce__fst_tan_col_synth(const lce_fem_static_t *st, int ny, double *v, long sj, const double *c, double s)
 {
-    long N = st->ntan, nx = fem->nx, ny = fem->ny, a2, n2 = (long)fem->nx * fem->nz, off;
-    int q, mq, jj;
-    for (a2 = 0; a2 < n2; a2++) {
-        double *w = out + 3 * (a2 % nx + nx * ny * (a2 / nx));
-        for (q = 0; q < 3; q++) {
-            long p = st->tanpos[3 * a2 + q];
-            if (p < 0) { for (jj = 0; jj < ny; jj++) w[3 * nx * jj + q] = 0.0; continue; }
-            for (jj = 0; jj < ny; jj++) {
-                double s = 0;
-                for (mq = 0, off = 0; mq < st->ntanq; mq++) {
-                    int t = (int)((long)mq * jj % ny);
-                    if (lce__fst_tan_real(mq, (int)ny)) { s += co[off + p] * st->tantw[2 * t]; off += N; }
-                    else {
-                        s += 2 * (co[off + 2 * p] * st->tantw[2 * t] - co[off + 2 * p + 1] * st->tantw[2 * t + 1]);
-                        off += 2 * N;
-                    }
-                }
-                w[3 * nx * jj + q] += ny == 1 ? s : s / (double)ny;
-            }
+    int mq, jj, t, k;
+    for (jj = 0; jj < ny; jj++) v[sj * jj] += s * c[0];
+    for (mq = 1, k = 1; mq < st->ntanq; mq++) {
+        int real = lce__fst_tan_real(mq, ny);
+        double cr = real ? c[k] : 2 * c[k], ci = real ? 0 : 2 * c[k + 1];
+        for (jj = 0, t = 0; jj < ny; jj++) {
+            v[sj * jj] += s * (cr * st->tantw[2 * t] - ci * st->tantw[2 * t + 1]);
+            t += mq; if (t >= ny) t -= ny;
+        }
+        k += real ? 1 : 2;
+    }
+}
+
+/* the column's coefficients from / to the solves' layout (mode 0 at p, mode q >= 1 at
+   N + 2 N (q - 1) + p (real) or + 2 p, 2 p + 1 (complex)) */
+static void lce__fst_tan_col_io(const lce_fem_static_t *st, int ny, double *x, long p, double *c, int to_x)
+{
+    long N = st->ntan;
+    int mq, k = 1;
+    if (to_x) x[p] = c[0]; else c[0] = x[p];
+    for (mq = 1; mq < st->ntanq; mq++) {
+        double *xm = x + N + 2 * N * (mq - 1);
+        if (lce__fst_tan_real(mq, ny)) { if (to_x) xm[p] = c[k]; else c[k] = xm[p]; k++; }
+        else {
+            if (to_x) { xm[2 * p] = c[k]; xm[2 * p + 1] = c[k + 1]; } else { c[k] = xm[2 * p]; c[k + 1] = xm[2 * p + 1]; }
+            k += 2;
         }
     }
 }
@@ -8605,13 +8607,20 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
    on complementary subspaces, so their sum is symmetric positive definite */
 static void lce__fst_tangent_apply(lce_fem_static_t *st, const lce_fem_t *fem, const double *in, double *out)
 {
-    long N = st->ntan, bw = st->tanbw, n3 = st->n3, tot = 0, i;
-    int mq, ny = fem->ny;
-    double *x = st->tanx, *co;
-    for (mq = 0; mq < st->ntanq; mq++) tot += lce__fst_tan_real(mq, ny) ? N : 2 * N;
-    co = x + tot;
-    lce__fst_tan_analyse(st, fem, in, x);
-    if (st->ntanq < ny / 2 + 1) memcpy(co, x, tot * sizeof(double));
+    long N = st->ntan, bw = st->tanbw, n3 = st->n3, nx = fem->nx, sj = 3 * nx, a2, n2 = nx * fem->nz;
+    int mq, q, jj, ny = fem->ny, full = st->ntanq == ny / 2 + 1, nc = 1;
+    double *x = st->tanx, *c = st->tanx + 2 * N * st->ntanq, *c2 = c + 2 * st->ntanq;
+    const double s = 1.0 / ny;
+    for (mq = 1; mq < st->ntanq; mq++) nc += lce__fst_tan_real(mq, ny) ? 1 : 2;   /* a column's coefficients */
+    /* the modes of in (and, with the Fourier part, w = Q in = in minus them), column by column */
+    for (a2 = 0; a2 < n2; a2++) for (q = 0; q < 3; q++) {
+        long p = st->tanpos[3 * a2 + q], o = 3 * (a2 % nx + nx * ny * (a2 / nx)) + q;
+        double *w = full ? NULL : st->tanw + o;
+        if (p < 0) { if (w) for (jj = 0; jj < ny; jj++) w[sj * jj] = 0.0; continue; }
+        lce__fst_tan_col_analyse(st, ny, in + o, sj, c);
+        lce__fst_tan_col_io(st, ny, x, p, c, 1);
+        if (w) { for (jj = 0; jj < ny; jj++) w[sj * jj] = in[o + sj * jj]; lce__fst_tan_col_synth(st, ny, w, sj, c, -s); }
+    }
 #ifdef _OPENMP
 #pragma omp parallel for schedule(dynamic, 1) if (st->ntanq > 1)
 #endif
@@ -8620,19 +8629,19 @@ static void lce__fst_tangent_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
         if (lce__fst_tan_real(mq, ny)) lce__band_solve(st->tanL + moff, N, bw, x + xoff);
         else lce__band_solve_c(st->tanL + moff, N, bw, x + xoff);
     }
-    if (st->ntanq == ny / 2 + 1) {
-        memset(out, 0, n3 * sizeof(double));
-        lce__fst_tan_synth(st, fem, x, out);
-        return;
+    /* full: out = the solved modes; else out = P^-1 w, then Q out + the solved modes */
+    if (full) memset(out, 0, n3 * sizeof(double));
+    else lce__fst_fourier_apply(st, fem, st->tanw, out);
+    for (a2 = 0; a2 < n2; a2++) for (q = 0; q < 3; q++) {
+        long p = st->tanpos[3 * a2 + q], o = 3 * (a2 % nx + nx * ny * (a2 / nx)) + q, k;
+        if (p < 0) { for (jj = 0; jj < ny; jj++) out[o + sj * jj] = 0.0; continue; }
+        lce__fst_tan_col_io(st, ny, x, p, c, 0);
+        if (!full) {
+            lce__fst_tan_col_analyse(st, ny, out + o, sj, c2);
+            for (k = 0; k < nc; k++) c[k] -= c2[k];
+        }
+        lce__fst_tan_col_synth(st, ny, out + o, sj, c, s);
     }
-    /* w = Q in = in - (its tangent modes); out = P^-1 w; out = Q out + (the solved modes) */
-    memcpy(st->tanw, in, n3 * sizeof(double));
-    for (i = 0; i < tot; i++) co[i] = -co[i];
-    lce__fst_tan_synth(st, fem, co, st->tanw);
-    lce__fst_fourier_apply(st, fem, st->tanw, out);
-    lce__fst_tan_analyse(st, fem, out, co);
-    for (i = 0; i < tot; i++) co[i] = x[i] - co[i];
-    lce__fst_tan_synth(st, fem, co, out);
 }
 
 /* out = P^-1 in (out may alias in only for the diagonal preconditioners) */
