@@ -576,6 +576,7 @@ static void test_tangent_modes(void)
         n3 = 3 * fem.nnodes;
         sp.precond = 5; sp.tangent_modes = pass == 4 ? 2 : 0;
         CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
+        lce__fst_precond(&fem, &m, 0, S.dinv);   /* as lce_fem_minimize: the Fourier part masks clamped dofs by it */
         CHECK(lce__fst_fourier_setup(&S, &fem, &m) == LCE_OK);
         CHECK(lce__fst_tangent_setup(&S, &fem, &m, &ev) == LCE_OK && S.ntan > 0);
         CHECK_MSG(S.ntanq == (pass == 4 ? 2 : nyy / 2 + 1), "tangent modes: %d (ny %d)", S.ntanq, nyy);
