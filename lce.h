@@ -8322,6 +8322,10 @@ static int lce__fst_xcolour(int i, int nx)
    multiple of ny, else complex (re, im interleaved; it stands for the pair q, ny - q) */
 static int lce__fst_tan_real(int q, int ny) { return q == 0 || 2 * q == ny; }
 
+/* where mode q starts in an array of modes of n (real) or 2 n (complex) doubles each: mode 0
+   first, then the complex ones, the real q = ny/2 last (so the formula holds for it too) */
+static long lce__fst_tan_off(int q, long n) { return q == 0 ? 0 : n + 2 * n * (q - 1); }
+
 static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
     /* a resumed call rebuilds the tangent exactly where the interrupted one had built it */
@@ -8330,7 +8334,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
     long nn = fem->nnodes, n3 = 3 * nn, a, N = 0, bw = 0, i, r, c, tot = 0, nh;
     int nx = fem->nx, nz = fem->nz, ny = fem->ny, cx = 5 + nx % 5, ci, ck, q, tries, jj, nq, mq;
     int np, noff, offs[5], d, full, pstep;
-    double *f0 = NULL, *f1 = NULL, *up = NULL, *R = NULL, *H = NULL, E, eps, dmax = 0, shift = 0;
+    double *f0 = NULL, *f1 = NULL, *up = NULL, *R = NULL, *H = NULL, *ph = NULL, E, eps, dmax = 0, shift = 0;
     double hmin = fmin(fmin(fem->h[0], fem->h[1]), fem->h[2]);
     lce_result res = LCE_OK;
     long n2 = (long)nx * nz;   /* the (x, z) lattice: the nodes of the j = 0 plane */
@@ -8370,7 +8374,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
     nq = mq;
     if (nq == 0) return LCE_OK;
     full = nq == ny / 2 + 1;
-    for (mq = 0; mq < nq; mq++) tot += (lce__fst_tan_real(mq, ny) ? 1 : 2) * N * (bw + 1);
+    tot = lce__fst_tan_off(nq - 1, N * (bw + 1)) + (lce__fst_tan_real(nq - 1, ny) ? 1 : 2) * N * (bw + 1);
     /* the planes perturbed together and the plane offsets their forces are read at. One mode
        (ny > 1): every plane, the forces summed over all (the Galerkin block S^T K S / ny, exact
        also where the state varies along y). More: ny >= 5, planes 0, 5, ... (5 apart across the
@@ -8392,8 +8396,13 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
     H = (double *)LCE_MALLOC((size_t)2 * nh * nq * sizeof(double));
     f0 = (double *)LCE_MALLOC(n3 * sizeof(double)); f1 = (double *)LCE_MALLOC(n3 * sizeof(double));
     up = (double *)LCE_MALLOC(n3 * sizeof(double)); R = (double *)LCE_MALLOC((size_t)3 * n2 * noff * sizeof(double));
-    if (!H || !f0 || !f1 || !up || !R) { res = LCE_ERR_NOMEM; goto out; }
+    ph = (double *)LCE_MALLOC((size_t)2 * noff * nq * sizeof(double));
+    if (!H || !f0 || !f1 || !up || !R || !ph) { res = LCE_ERR_NOMEM; goto out; }
     memset(H, 0, (size_t)2 * nh * nq * sizeof(double));
+    for (d = 0; d < noff; d++) for (mq = 0; mq < nq; mq++) {   /* e^{i theta_q offs[d]}: cos, sin */
+        int t = (int)(((long)mq * offs[d] % ny + ny) % ny);
+        ph[2 * (nq * d + mq)] = st->tantw[2 * t]; ph[2 * (nq * d + mq) + 1] = st->tantw[2 * t + 1];
+    }
     res = lce_fem_forces(fem, m, u, f0, &E);
     (*evals)++;
     if (res != LCE_OK) goto out;
@@ -8440,8 +8449,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
                     r = st->tanpos[3 * a + qq];
                     if (r == c) v *= 2;  /* the diagonal is measured once */
                     for (mq = 0; mq < nq; mq++) {
-                        int t = (int)(((long)mq * offs[d] % ny + ny) % ny);
-                        double cs = st->tantw[2 * t], sn = st->tantw[2 * t + 1], *Hm = H + 2 * nh * mq;
+                        double cs = ph[2 * (nq * d + mq)], sn = ph[2 * (nq * d + mq) + 1], *Hm = H + 2 * nh * mq;
                         if (r > c) { Hm[r * (bw + 1) + (r - c)] += v * cs; Hm[nh + r * (bw + 1) + (r - c)] -= v * sn; }
                         else if (r < c) { Hm[c * (bw + 1) + (c - r)] += v * cs; Hm[nh + c * (bw + 1) + (c - r)] += v * sn; }
                         else Hm[r * (bw + 1)] += v * cs;
@@ -8468,7 +8476,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
             for (mq = m0; mq < (m0 ? nq : 1); mq++) {
                 const double *Hr = H + 2 * nh * mq, *Hi = Hr + nh;
                 long k;
-                double *W = st->tanL + (mq == 0 ? 0 : nh + 2 * nh * (mq - 1));
+                double *W = st->tanL + lce__fst_tan_off(mq, nh);
                 if (lce__fst_tan_real(mq, ny)) {
                     memcpy(W, Hr, (size_t)nh * sizeof(double));
                     if (shift > 0) for (k = 0; k < N; k++) W[k * (bw + 1)] += shift;
@@ -8489,7 +8497,7 @@ static lce_result lce__fst_tangent_setup(lce_fem_static_t *st, lce_fem_t *fem, c
     st->ntan = N; st->tanbw = bw; st->tanshift = shift; st->ntanq = nq;
 out:
     if (resume) *evals = 0;   /* counted by the interrupted call already */
-    LCE_FREE(f0); LCE_FREE(f1); LCE_FREE(up); LCE_FREE(R); LCE_FREE(H);
+    LCE_FREE(f0); LCE_FREE(f1); LCE_FREE(up); LCE_FREE(R); LCE_FREE(H); LCE_FREE(ph);
     return res;
 }
 
@@ -8547,7 +8555,7 @@ static void lce__fst_tan_col_io(const lce_fem_static_t *st, int ny, double *x, l
     int mq, k = 1;
     if (to_x) x[p] = c[0]; else c[0] = x[p];
     for (mq = 1; mq < st->ntanq; mq++) {
-        double *xm = x + N + 2 * N * (mq - 1);
+        double *xm = x + lce__fst_tan_off(mq, N);
         if (lce__fst_tan_real(mq, ny)) { if (to_x) xm[p] = c[k]; else c[k] = xm[p]; k++; }
         else {
             if (to_x) { xm[2 * p] = c[k]; xm[2 * p + 1] = c[k + 1]; } else { c[k] = xm[2 * p]; c[k + 1] = xm[2 * p + 1]; }
@@ -8625,9 +8633,9 @@ static void lce__fst_tangent_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
 #pragma omp parallel for schedule(dynamic, 1) if (st->ntanq > 1)
 #endif
     for (mq = 0; mq < st->ntanq; mq++) {   /* mode 0 real, 1 .. complex, the last real if 2 q = ny */
-        long nh = N * (bw + 1), moff = mq == 0 ? 0 : nh + 2 * nh * (mq - 1), xoff = mq == 0 ? 0 : N + 2 * N * (mq - 1);
-        if (lce__fst_tan_real(mq, ny)) lce__band_solve(st->tanL + moff, N, bw, x + xoff);
-        else lce__band_solve_c(st->tanL + moff, N, bw, x + xoff);
+        const double *L = st->tanL + lce__fst_tan_off(mq, N * (bw + 1));
+        if (lce__fst_tan_real(mq, ny)) lce__band_solve(L, N, bw, x + lce__fst_tan_off(mq, N));
+        else lce__band_solve_c(L, N, bw, x + lce__fst_tan_off(mq, N));
     }
     /* full: out = the solved modes; else out = P^-1 w, then Q out + the solved modes */
     if (full) memset(out, 0, n3 * sizeof(double));
@@ -9119,11 +9127,15 @@ done:
 }
 
 #define LCE__FST_NHEAD 24   /* 22 before the etol window (still read) */
+/* the packed state without the tangent's part (the size written before 0.5.0) */
+static long lce__fst_pack_base(const lce_fem_static_t *st, int memory)
+{
+    return LCE__FST_NHEAD + 128 + 2 * st->n3 + (memory ? 2 * (long)st->memory * st->n3 + st->memory : 0);
+}
+
 LCEDEF long lce_fem_static_pack_size(const lce_fem_static_t *st, int memory)
 {
-    long n = LCE__FST_NHEAD + 128 + 2 * st->n3;
-    if (memory) n += 2 * (long)st->memory * st->n3 + st->memory;
-    return n + 2 + (st->ntan > 0 ? st->n3 : 0);   /* the tangent: flag, its shift's start, its state */
+    return lce__fst_pack_base(st, memory) + 2 + (st->ntan > 0 ? st->n3 : 0);   /* the tangent: flag, its shift's start, its state */
 }
 
 LCEDEF void lce_fem_static_pack(const lce_fem_static_t *st, int memory, double *b)
@@ -9159,7 +9171,7 @@ LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, l
     {
         /* sizes: base - 2 (written before the etol window), base (before the tangent), base + 2
            (no tangent), base + 2 + n3 (with the tangent's state) */
-        long base = LCE__FST_NHEAD + 128 + 2 * n3 + (memory ? 2 * (long)st->memory * n3 + st->memory : 0);
+        long base = lce__fst_pack_base(st, memory);
         old = n == base - 2;
         tan = n == base + 2 + n3 ? 2 : n == base + 2 ? 1 : 0;
         if (!old && n != base && !tan) return LCE_ERR_FORMAT;
