@@ -578,6 +578,9 @@ typedef struct lce_tab_smooth_options {
     int extra;           /* extra exactly re-minimised samples (lce_tab_smooth_samples), default 80000 */
     int extra_angles;    /* and samples uniform in the SI angles (kind 1: n0 near the stretch axes
                             and the planes of two of them, the box's edges), default 40000 */
+    int extra_soft;      /* and samples on the soft valley (kind 2: the ground state stretched
+                            perpendicular to n0, where the stripes' plateau and its two kinks lie),
+                            default 60000 */
     double extra_l3;     /* largest L3 of the extra samples, default (0) the table's l3_max */
     uint64_t seed;       /* of the extra samples, default 1 */
     const double *samples; /* or: nsamples given samples (19 doubles each: F[9], W, P[9], e.g. from
@@ -604,9 +607,14 @@ typedef struct lce_tab_smooth_stats {
 /* lce_tab_smooth_samples: n exactly re-minimised samples (19 doubles each: F[9], W, P[9]) at
    random isochoric F (half with L3 uniform in [1, l3max], half with L3 - 1 log-uniform down to
    1e-4 (l3max - 1); t uniform; kind 0: random rotations on both sides, kind 1: the SI test
-   deformation with theta, phi uniform in [0, pi/2], a random rotation on the left); one CG from
-   the table's nearest microstructure, the seedless search when that lands above the cubic table
-   value. Deterministic (point k from lce_rng_split(seed, k)). */
+   deformation with theta, phi uniform in [0, pi/2], a random rotation on the left; kind 2: the
+   soft valley, F = R (I + G) D(lambda, l) Ls with Ls the ground state along n0 = x, D a stretch
+   lambda along a random direction perpendicular to n0 (a third of the samples lambda in
+   [1, 1.12], a third in [1, 1.15 ls^3/2], a third within 12 % of the plateau's end ls^3/2),
+   l = lambda^-1/2 e^(+-0.2) on the third axis, G normal of size 0.02 on half of them, R random);
+   one CG from the table's nearest microstructure, the seedless search when that lands above the
+   cubic table value (kind 2: always, the lower wins). Deterministic (point k from
+   lce_rng_split(seed, k)); independent of a fit beside the table. */
 LCEDEF lce_result lce_tab_smooth_samples(double *out, long n, const lce_table_t *t, uint64_t seed,
                                          double l3max, int kind, int threads);
 /* lce_tab_smooth_fit: fit the spline to a complete table's energies and stresses (and to
@@ -3897,12 +3905,13 @@ static void lce__mirror_q(int mth, int mph, double q[3])
 }
 
 /* interpolate W and P(Lt) at invariants v; returns the nearest grid index in *inear */
-static void lce__tab_interp(const lce_table_t *t, const double v[4], double *W, double P[9], long *inear)
+static void lce__tab_interp_mode(const lce_table_t *t, int cubic, const double v[4], double *W, double P[9],
+                                 long *inear)
 {
     lce__ax s[4];
     int a, i0, i1, i2, i3, k, ix[4];
     double w = 0, p[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-    for (a = 0; a < 4; a++) lce__tab_stencil(t, a, v[a], t->cubic, &s[a]);
+    for (a = 0; a < 4; a++) lce__tab_stencil(t, a, v[a], cubic, &s[a]);
     for (i3 = 0; i3 < s[3].m; i3++)
         for (i2 = 0; i2 < s[2].m; i2++) {
             double q[3], sg[9];
@@ -3933,6 +3942,10 @@ static void lce__tab_interp(const lce_table_t *t, const double v[4], double *W, 
         }
         *inear = lce__tab_lin(t, ix);
     }
+}
+static void lce__tab_interp(const lce_table_t *t, const double v[4], double *W, double P[9], long *inear)
+{
+    lce__tab_interp_mode(t, t->cubic, v, W, P, inear);
 }
 
 static void lce__tab_micro_fill(lce_tab_micro_t *mi, int order, const double F[9], const double l[15])
@@ -3967,10 +3980,12 @@ static void lce__tab_count_oor(const lce_table_t *t)
     lce__count_add(t->oor_count);
 }
 
+static lce_result lce__tab_eval_grid(const lce_table_t *t, int cubic, const double n0[3], const double F[9],
+                                     double *W, double P[9], lce_tab_micro_t *micro);
 LCEDEF lce_result lce_tab_eval(const lce_table_t *t, const double n0[3], const double F[9], double *W,
                                double P[9], lce_tab_micro_t *micro)
 {
-    double v[4], L[3], R1[9], R2[9], Pt[9], w, T[9], det;
+    double v[4], L[3], R1[9], R2[9], w;
     long inear;
     lce_result r;
     if (!t || !F) return LCE_ERR_ARGS;
@@ -3989,7 +4004,17 @@ LCEDEF lce_result lce_tab_eval(const lce_table_t *t, const double n0[3], const d
         }
         return LCE_OK;
     }
-    r = lce_inv_decompose(F, n0, v, L, R1, R2);
+    return lce__tab_eval_grid(t, t->cubic, n0, F, W, P, micro);
+}
+
+/* lce_tab_eval by interpolation of the grid (cubic: LCE_TAB_LINEAR or LCE_TAB_CUBIC), whatever
+   the table's own mode */
+static lce_result lce__tab_eval_grid(const lce_table_t *t, int cubic, const double n0[3], const double F[9],
+                                     double *W, double P[9], lce_tab_micro_t *micro)
+{
+    double v[4], L[3], R1[9], R2[9], Pt[9], w, T[9], det;
+    long inear;
+    lce_result r = lce_inv_decompose(F, n0, v, L, R1, R2);
     if (r != LCE_OK) return r;
     det = L[0] * L[1] * L[2];
     if (v[1] > t->l3max * (1 + 1e-12) || fabs(det - 1) > 1e-6) {
@@ -4014,7 +4039,7 @@ LCEDEF lce_result lce_tab_eval(const lce_table_t *t, const double n0[3], const d
         }
         v[1] = t->l3max; /* clamp */
     }
-    lce__tab_interp(t, v, &w, P ? Pt : NULL, micro ? &inear : NULL);
+    lce__tab_interp_mode(t, cubic, v, &w, P ? Pt : NULL, micro ? &inear : NULL);
     if (W) *W = w;
     if (P) { lce_m3_mul(T, R1, Pt); lce_m3_mul(P, T, R2); }
     if (micro) {
@@ -4818,8 +4843,11 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
    FIT. The coefficients minimise, over the table's nodes (the L3 = 1 slice counted once) and
    exactly re-minimised samples (lce_tab_smooth_samples: `extra` at random frames, `extra_angles`
    uniform in the SI angles, which covers the box's edges x3 = +-1, x4 = 0; half of each at small
-   strains; one CG from the nearest node's microstructure, the full multi-start search when that
-   lands above the cubic value), sum_i [ (f_i - W_i)^2 + g^2 |dev(P_f,i - P_i)|^2 ] / W_i^2
+   strains; `extra_soft` on the soft valley, the ground state Ls stretched across n0, where the
+   stripes' plateau lies: random F sample it thinly, and without these the stripe stress is off
+   the plateau by 1.4e-2; one CG from the nearest node's microstructure, the full
+   multi-start search when that lands above the cubic value),
+   sum_i [ (f_i - W_i)^2 + g^2 |dev(P_f,i - P_i)|^2 ] / W_i^2
    + sum_a reg_a |D2_a c|^2: dev the deviatoric projection (the table's P is dW/dF at the
    minimiser), D2_a the second differences of the coefficients along axis a (they fix the
    coefficients no admissible F reaches; reg = 1e-3 biases the energy by ~2e-3 where W curves in
@@ -4827,12 +4855,14 @@ LCEDEF lce_result lce_tab_load(lce_table_t **out, const char *path, char *err, s
    column scaling from the quasi-interpolant start c_j = sum_i B_j(x_i) W_i / sum_i B_j(x_i) (CGLS
    alone is slow on the smooth error components). The shipped fit:
        lce-smooth --seed 7 data/r2_ls2_a0.05.lcet -o data/r2_ls2_a0.05.lces
-   48 x 16 x 18 x 12 intervals (252000 coefficients, 2 MB), 80000 + 40000 samples, 500 iterations.
-   At 1000 held-out F (validate_smooth): energy error mean 1.0e-4, max
-   1.3e-3 (cubic route 2.8e-4, 3.6e-3); deviatoric stress error mean 0.36%, max 15% near equal
-   stretches at L3 ~ 3.6 (cubic 0.21%, 3.7%). Known weakness: a uniform grid in x1 does not
-   resolve the soft plateau's onset around the ground state (stripe stress within 3e-2 of the
-   analytic plateau, cubic route 1e-2; W(Ls) 8e-4 below 3/2).
+   48 x 16 x 18 x 12 intervals (252000 coefficients, 2 MB), 80000 + 40000 + 60000 samples, 500
+   iterations. At 1000 held-out F (validate_smooth): energy error mean 1.0e-4, max 1.3e-3 (cubic
+   route 2.8e-4, 3.6e-3); deviatoric stress error mean 0.36%, max 15% near equal stretches at
+   L3 ~ 3.6 (cubic 0.21%, 3.7%); at 2000 held-out soft-valley F: energy 9.4e-6, stress 0.063%
+   (cubic 2.2e-4, 0.24%). Known weakness: the plateau's two kinks (lambda ~ 1.02 and ~ 2.9 for the
+   stripes of validate_smooth) fall between the knots, and a C1 spline rounds them: the stripe
+   stress is within 9.5e-3 of the analytic plateau (cubic route 1.0e-2), 5.7e-3 inside it
+   (lambda 1.05-2.8; cubic 2.2e-3); W(Ls) 6.6e-5 above 3/2.
    RANGE. The data cover L3 <= l3_max; beyond it (largest eigenvalue of Cb > l3_max^2, tested by
    I1 > l3_max^2 first, which is necessary) the out-of-range policy applies and is counted.
    COST. ~70 flops and 3 square roots for the invariants, ~300 multiply-adds for the spline
@@ -4880,6 +4910,7 @@ LCEDEF lce_tab_smooth_options_t lce_tab_smooth_options_default(void)
     o.max_iter = 500;
     o.extra = 80000;
     o.extra_angles = 40000;
+    o.extra_soft = 60000;
     o.extra_l3 = 0;
     o.seed = 1;
     return o;
@@ -5354,11 +5385,43 @@ static lce_result lce__tsm_add_sample(lce__tsm_fit *Fi, const double n0[3], cons
     return LCE_OK;
 }
 
-/* random isochoric F: even k: L3 uniform in [1, l3max]; odd k: L3 - 1 log-uniform in
-   [1e-4 (l3max - 1), l3max - 1] (small strains); t uniform, random frames */
-static void lce__tsm_random_F(double F[9], lce_rng_t *r, double l3max, long k, int kind)
+/* a sample of the soft valley (kind 2 of lce_tab_smooth_samples), n0 = x: the stripe domains'
+   deformations of the ground state Ls, whose relaxed energy has a plateau with a kink at each end
+   (lambda ~ 1.02 and ~ ls^3/2 for stretches perpendicular to n0): a spline fitted to random F
+   alone wiggles along it by 5-10 % of the plateau stress, the kinks lie between its knots */
+static void lce__tsm_soft_F(double F[9], lce_rng_t *r, double ls, long k)
 {
-    double R1[9], R2[9], D[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, T[9], L3, L1, z = lce_rng_uniform(r);
+    double x[3] = {1, 0, 0}, e1[3], e2[3], d[3], *b[3], D[9], Ls[9], T[9], G[9], T2[9], R[9], lam, l, psi,
+           pe = 1.5 * log(ls), z = lce_rng_uniform(r), s;
+    int a, i, j;
+    lam = (k % 3 == 0) ? 1 + 0.12 * z : (k % 3 == 1) ? 1 + (1.15 * exp(pe) - 1) * z : exp(pe) * (0.88 + 0.24 * z);
+    l = exp(-0.5 * log(lam) + 0.2 * (2 * lce_rng_uniform(r) - 1));
+    psi = LCE__PI * lce_rng_uniform(r);
+    e1[0] = 0; e1[1] = cos(psi); e1[2] = sin(psi);
+    e2[0] = 0; e2[1] = -sin(psi); e2[2] = cos(psi);
+    d[0] = lam; d[1] = l; d[2] = 1 / (lam * l);
+    b[0] = e1; b[1] = e2; b[2] = x;
+    memset(D, 0, sizeof D);
+    for (a = 0; a < 3; a++)
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < 3; j++) D[3 * i + j] += d[a] * b[a][i] * b[a][j];
+    lce_m3_spont(Ls, x, ls);
+    lce_m3_mul(T, D, Ls);
+    for (i = 0; i < 9; i++) G[i] = (i % 4 == 0) + ((k & 2) ? 0.0 : 0.02 * lce_rng_normal(r));
+    lce_m3_mul(T2, G, T);
+    s = 1 / cbrt(lce_m3_det(T2)); /* |G| << 1: det > 0 */
+    for (i = 0; i < 9; i++) T2[i] *= s;
+    lce_m3_rot_random(R, r);
+    lce_m3_mul(F, R, T2);
+}
+
+/* random isochoric F: even k: L3 uniform in [1, l3max]; odd k: L3 - 1 log-uniform in
+   [1e-4 (l3max - 1), l3max - 1] (small strains); t uniform, random frames; kind 2: the soft valley */
+static void lce__tsm_random_F(double F[9], lce_rng_t *r, double l3max, double ls, long k, int kind)
+{
+    double R1[9], R2[9], D[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, T[9], L3, L1, z;
+    if (kind == 2) { lce__tsm_soft_F(F, r, ls, k); return; }
+    z = lce_rng_uniform(r);
     L3 = (k & 1) ? 1 + (l3max - 1) * exp(log(1e-4) * z) : 1 + (l3max - 1) * z;
     L1 = lce_inv_l1_from_t(lce_rng_uniform(r), L3);
     if (kind == 1) {
@@ -5376,15 +5439,19 @@ static void lce__tsm_random_F(double F[9], lce_rng_t *r, double l3max, long k, i
 }
 
 /* exact W, P at F: one CG from the nearest node's microstructure; if that lands above the
-   cubic table value by more than 3e-4 W (another branch), the seedless multi-start search too */
-static lce_result lce__tsm_exact(const lce_table_t *t, const double F[9], double *W, double P[9])
+   cubic table value by more than 3e-4 W (another branch), or always (full: the soft valley, where
+   the seeded CG misses the minimum in 2.7 % of the samples, half of them below that test), the
+   seedless multi-start search too; the lower wins */
+static lce_result lce__tsm_exact(const lce_table_t *t, const double F[9], int full, double *W, double P[9])
 {
     lce_tab_micro_t mi;
     double Wc, W2, P2[9];
-    lce_result r = lce_tab_eval(t, NULL, F, &Wc, NULL, &mi);
+    /* the cubic interpolation, whatever the table's mode: a fit beside the table must not decide
+       which samples get the full search (the samples would depend on the previous fit) */
+    lce_result r = lce__tab_eval_grid(t, LCE_TAB_CUBIC, NULL, F, &Wc, NULL, &mi);
     if (r != LCE_OK) return r;
     r = lce_tab_exact(t, NULL, F, mi.l, W, P, NULL, NULL);
-    if (r != LCE_OK || *W > Wc + 3e-4 * fabs(Wc)) {
+    if (r != LCE_OK || full || *W > Wc + 3e-4 * fabs(Wc)) {
         lce_result r2 = lce_tab_exact(t, NULL, F, NULL, &W2, P2, NULL, NULL);
         if (r2 == LCE_OK && (r != LCE_OK || W2 < *W)) { *W = W2; memcpy(P, P2, sizeof P2); r = LCE_OK; }
     }
@@ -5395,7 +5462,9 @@ LCEDEF lce_result lce_tab_smooth_samples(double *out, long n, const lce_table_t 
                                          double l3max, int kind, int threads)
 {
     long e;
-    if (!out || !t || n < 0 || !(l3max > 1) || kind < 0 || kind > 1) return LCE_ERR_ARGS;
+    lce_tab_info_t in;
+    if (!out || !t || n < 0 || !(l3max > 1) || kind < 0 || kind > 2) return LCE_ERR_ARGS;
+    lce_tab_get_info(t, &in);
 #ifdef _OPENMP
     if (threads > 0) omp_set_num_threads(threads);
 #pragma omp parallel for schedule(dynamic, 4)
@@ -5406,8 +5475,8 @@ LCEDEF lce_result lce_tab_smooth_samples(double *out, long n, const lce_table_t 
         lce_rng_t rr;
         double *q = out + 19 * e;
         lce_rng_split(&rr, seed, (uint64_t)e);
-        lce__tsm_random_F(q, &rr, l3max, e, kind);
-        if (lce__tsm_exact(t, q, q + 9, q + 10) != LCE_OK) q[9] = HUGE_VAL;
+        lce__tsm_random_F(q, &rr, l3max, in.lambda_s, e, kind);
+        if (lce__tsm_exact(t, q, kind == 2, q + 9, q + 10) != LCE_OK) q[9] = HUGE_VAL;
     }
     return LCE_OK;
 }
@@ -5420,7 +5489,7 @@ static lce_result lce__tsm_collect(lce__tsm_fit *Fi, const lce_table_t *t, const
     double x0n[3] = {1, 0, 0};
     long i;
     Fi->sm = (lce__tsm_sample *)LCE_MALLOC(sizeof(lce__tsm_sample) *
-                                           (size_t)(in->points + (o->samples ? o->nsamples : (long)o->extra + o->extra_angles)));
+                                           (size_t)(in->points + (o->samples ? o->nsamples : (long)o->extra + o->extra_angles + o->extra_soft)));
     if (!Fi->sm) return LCE_ERR_NOMEM;
     /* table nodes; the L3 = 1 slice (all the identity) once */
     for (i = 0; i < in->points; i++) {
@@ -5437,12 +5506,14 @@ static lce_result lce__tsm_collect(lce__tsm_fit *Fi, const lce_table_t *t, const
         long e;
         for (e = 0; e < o->nsamples; e++)
             if (o->samples[19 * e + 9] < HUGE_VAL) lce__tsm_add_sample(Fi, x0n, o->samples + 19 * e, o->samples[19 * e + 9], o->samples + 19 * e + 10);
-    } else if (o->extra + o->extra_angles > 0) {
-        long ne = (long)o->extra + o->extra_angles, e;
+    } else if ((long)o->extra + o->extra_angles + o->extra_soft > 0) {
+        long ne = (long)o->extra + o->extra_angles + o->extra_soft, e;
         double *eF = (double *)LCE_MALLOC(sizeof(double) * 19 * (size_t)ne);
         if (!eF) { LCE_FREE(Fi->sm); Fi->sm = NULL; return LCE_ERR_NOMEM; }
         lce_tab_smooth_samples(eF, o->extra, t, o->seed, o->extra_l3, 0, o->threads);
         lce_tab_smooth_samples(eF + 19 * (long)o->extra, o->extra_angles, t, o->seed + 1, o->extra_l3, 1, o->threads);
+        lce_tab_smooth_samples(eF + 19 * ((long)o->extra + o->extra_angles), o->extra_soft, t, o->seed + 2, o->extra_l3, 2,
+                               o->threads);
         for (e = 0; e < ne; e++)
             if (eF[19 * e + 9] < HUGE_VAL) lce__tsm_add_sample(Fi, x0n, eF + 19 * e, eF[19 * e + 9], eF + 19 * e + 10);
         LCE_FREE(eF);
@@ -5626,7 +5697,7 @@ LCEDEF lce_result lce_tab_smooth_fit(lce_tab_smooth_t **out, const lce_table_t *
     if (o.threads > 0) omp_set_num_threads(o.threads);
 #endif
     lce_tab_get_info(t, &in);
-    if (!in.complete || o.extra < 0 || o.extra_angles < 0 || o.nsamples < 0 || !(o.delta > 0) || o.max_iter < 0) return LCE_ERR_ARGS;
+    if (!in.complete || o.extra < 0 || o.extra_angles < 0 || o.extra_soft < 0 || o.nsamples < 0 || !(o.delta > 0) || o.max_iter < 0) return LCE_ERR_ARGS;
     r = lce__tsm_alloc(&s, o.n, o.degree);
     if (r != LCE_OK) return r;
     s->order = in.order; s->mu = in.mu; s->ls = in.lambda_s; s->alpha = in.alpha; s->l3max = in.l3_max;

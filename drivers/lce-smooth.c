@@ -42,18 +42,19 @@ static void usage(FILE *f)
         "  --grid A,B,C,D   spline intervals along the invariant coordinates (default %d,%d,%d,%d)\n"
         "  --samples N      extra exactly re-minimised samples, random frames (default %d)\n"
         "  --samples-angles N  and samples uniform in the SI angles (default %d)\n"
+        "  --samples-soft N and samples on the soft valley: the ground state stretched across n0 (default %d)\n"
         "  --iter N         CGLS iterations (default %d)\n"
         "  --delta X        scale of the coordinates near F = I (default %g)\n"
         "  --grad-weight X  weight of the stress data (default %g)\n"
         "  --reg X          second-difference regulariser (default %g)\n"
         "  --seed N         seed of the samples (default %llu)\n"
-        "  --samples-cache F  read the samples from F (random frames) and F.angles if they hold\n"
+        "  --samples-cache F  read the samples from F (random frames), F.angles and F.soft if they hold\n"
         "                   exactly as many as asked, else compute and write them there (raw doubles:\n"
-        "                   F[9], W, P[9] per sample; the files do not record --seed: one pair per seed)\n"
+        "                   F[9], W, P[9] per sample; the files do not record --seed: one set per seed)\n"
         "  --threads N      OpenMP threads (default: all)\n"
         "  -q               no progress on stderr\n"
         "  -h, --help       this help\n",
-        d.n[0], d.n[1], d.n[2], d.n[3], d.extra, d.extra_angles, d.max_iter, d.delta, d.grad_weight, d.reg,
+        d.n[0], d.n[1], d.n[2], d.n[3], d.extra, d.extra_angles, d.extra_soft, d.max_iter, d.delta, d.grad_weight, d.reg,
         (unsigned long long)d.seed);
 }
 
@@ -96,6 +97,7 @@ int main(int argc, char **argv)
         }
         else if (!strcmp(k, "--samples")) { p.o.extra = atoi(v); a++; }
         else if (!strcmp(k, "--samples-angles")) { p.o.extra_angles = atoi(v); a++; }
+        else if (!strcmp(k, "--samples-soft")) { p.o.extra_soft = atoi(v); a++; }
         else if (!strcmp(k, "--iter")) { p.o.max_iter = atoi(v); a++; }
         else if (!strcmp(k, "--delta")) { p.o.delta = atof(v); a++; }
         else if (!strcmp(k, "--grad-weight")) { p.o.grad_weight = atof(v); a++; }
@@ -110,19 +112,20 @@ int main(int argc, char **argv)
     if (lce_tab_load(&t, p.table, err, sizeof err) != LCE_OK) { fprintf(stderr, "lce-smooth: %s\n", err); return 1; }
     p.o.progress = progress;
     p.o.user = &p;
-    if (p.cache && p.o.extra + p.o.extra_angles > 0) {
-        long ne = (long)p.o.extra + p.o.extra_angles;
+    if (p.cache && (long)p.o.extra + p.o.extra_angles + p.o.extra_soft > 0) {
+        long ne = (long)p.o.extra + p.o.extra_angles + p.o.extra_soft;
         double *smp = (double *)malloc(sizeof(double) * 19 * (size_t)(ne > 0 ? ne : 1));
         int kind;
         lce_tab_info_t in;
         if (!smp) { fprintf(stderr, "lce-smooth: out of memory\n"); return 1; }
         lce_tab_get_info(t, &in);
-        for (kind = 0; kind < 2; kind++) {
-            long n = kind ? p.o.extra_angles : p.o.extra, got = 0;
-            double *q = smp + (kind ? 19 * (long)p.o.extra : 0);
+        for (kind = 0; kind < 3; kind++) {
+            static const char *suffix[3] = {"", ".angles", ".soft"};
+            long n = kind == 0 ? p.o.extra : kind == 1 ? p.o.extra_angles : p.o.extra_soft, got = 0;
+            double *q = smp + 19 * (kind == 0 ? 0 : kind == 1 ? (long)p.o.extra : (long)p.o.extra + p.o.extra_angles);
             char path[1100];
             FILE *fp;
-            snprintf(path, sizeof path, kind ? "%s.angles" : "%s", p.cache);
+            snprintf(path, sizeof path, "%s%s", p.cache, suffix[kind]);
             if (n == 0) continue;
             fp = fopen(path, "rb");
             if (fp) {
@@ -142,7 +145,7 @@ int main(int argc, char **argv)
         }
         p.o.samples = smp;
         p.o.nsamples = ne;
-    } else if (!p.quiet) fprintf(stderr, "sampling %d + %d exact points ...\n", p.o.extra, p.o.extra_angles);
+    } else if (!p.quiet) fprintf(stderr, "sampling %d + %d + %d exact points ...\n", p.o.extra, p.o.extra_angles, p.o.extra_soft);
     r = lce_tab_smooth_fit(&s, t, &p.o, &st);
     if (r != LCE_OK) { fprintf(stderr, "lce-smooth: fit failed: %s\n", lce_result_string(r)); lce_tab_free(t); return 1; }
     printf("%s: %ld samples, %ld coefficients, %d CGLS iterations, %.1f s\n"

@@ -257,6 +257,48 @@ int main(void)
         }
         remove("build/test_smooth.lces");
     }
+    /* 5a'. the soft-valley samples (kind 2 of the fit's data): isochoric; unperturbed ones (k & 2)
+       are R D Ls with n0 = x an eigenvector of C, eigenvalue (ls / (lambda l))^2, the other two
+       (lambda^2, l^2) / ls; lambda in the stated thirds; W the exact re-minimisation's (to the
+       sampler's 3e-4); kind 3 refused */
+    {
+        enum { NS = 60 };
+        double buf[19 * NS], x0[3] = {1, 0, 0}, ls = 2, pe = pow(2.0, 1.5);
+        long k;
+        CHECK(lce_tab_smooth_samples(buf, NS, t, 11, 3.95, 2, 1) == LCE_OK);
+        CHECK(lce_tab_smooth_samples(buf, 1, t, 11, 3.95, 3, 1) == LCE_ERR_ARGS);
+        for (k = 0; k < NS; k++) {
+            const double *F = buf + 19 * k;
+            double C[9], Ft[9], a[3], r, Wx, Px[9];
+            lce_m3_transpose(Ft, F);
+            lce_m3_mul(C, Ft, F);
+            CHECK_NEAR(lce_m3_det(F), 1, 0, 1e-12);
+            CHECK(buf[19 * k + 9] < HUGE_VAL);
+            CHECK(lce_tab_exact(t, x0, F, NULL, &Wx, Px, NULL, NULL) == LCE_OK);
+            CHECK_MSG(fabs(buf[19 * k + 9] - Wx) <= 3e-4 * Wx, "soft sample %ld: W %.12g, the seedless search %.12g", k,
+                      buf[19 * k + 9], Wx); /* the sampler's policy: seeded, seedless when 3e-4 above the table */
+            if (!(k & 2)) continue;
+            lce_m3_mv(a, C, x0);
+            r = a[1] * a[1] + a[2] * a[2];
+            CHECK_MSG(r < 1e-24 * a[0] * a[0], "soft sample %ld: n0 not an eigenvector of C (%g)", k, r);
+            /* eigenvalues of C across n0 (its yz block): lambda^2 / ls and l^2 / ls, one of the two
+               assignments with l within e^+-0.2 of lambda^-1/2 and lambda in its third's range */
+            {
+                double m = 0.5 * (C[4] + C[8]), q = sqrt(0.25 * (C[4] - C[8]) * (C[4] - C[8]) + C[5] * C[5]);
+                double e2[2] = {sqrt((m + q) * ls), sqrt((m - q) * ls)}, lo, hi;
+                int ok = 0, w;
+                if (k % 3 == 0) { lo = 1; hi = 1.12; }
+                else if (k % 3 == 1) { lo = 1; hi = 1.15 * pe; }
+                else { lo = 0.88 * pe; hi = 1.12 * pe; }
+                for (w = 0; w < 2; w++) {
+                    double lam = e2[w], l = e2[1 - w], g = log(l) + 0.5 * log(lam);
+                    if (lam >= lo - 1e-12 && lam <= hi + 1e-12 && fabs(g) <= 0.2 + 1e-12) ok = 1;
+                }
+                CHECK_MSG(ok, "soft sample %ld: stretches %g, %g across n0 outside the stated ranges", k, e2[0], e2[1]);
+                CHECK_NEAR(a[0] * e2[0] * e2[0] * e2[1] * e2[1], ls * ls, 1e-10, 0);
+            }
+        }
+    }
     /* 5b. out of range: counted; continuation by default, W_NI on request */
     {
         double F[9], W, P[9], x0[3] = {1, 0, 0};

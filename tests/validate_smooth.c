@@ -6,7 +6,9 @@
    [1] energy and stress at 1000 held-out F against exact re-minimisation (the cubic route beside)
    [2] rank-one convexity, 20000 random (F, a, m, f); W_R2 <= W_NI (and <= W_R1) at 20000 F
    [3] stripe domains (validate_relax [4]): energies and the plateau stress from the smooth stress
-   [4] P(I), frame independence at I; stress = dW/dF at 2000 random F; continuity scans */
+   [4] P(I), frame independence at I; stress = dW/dF at 2000 random F; continuity scans
+   [3b] the soft valley (the fit's kind-2 samples, another seed): energy and stress against the
+       full exact search, the cubic route beside */
 #define LCE_IMPLEMENTATION
 #include "lce.h"
 #include "harness.h"
@@ -231,7 +233,7 @@ int main(int argc, char **argv)
                                       1.7, 1.8, 1.9, 2.0, 2.1, 2.2, 2.3, 2.4, 2.5, 2.6, 2.7, 2.8, 2.9, 3.0, 3.1, 3.2};
         int q, nq = (int)(sizeof lams / sizeof lams[0]);
         double es = 0, ec = 0, dsc = 0, dsa = 0, dca = 0, h = 1e-3, pl_s_lo = HUGE_VAL, pl_s_hi = -HUGE_VAL;
-        double pl_c_lo = HUGE_VAL, pl_c_hi = -HUGE_VAL;
+        double pl_c_lo = HUGE_VAL, pl_c_hi = -HUGE_VAL, in_s = 0, in_c = 0;
         printf("[3] stripe domains (n0 = y), energies - 3/2 and stresses dW/dlambda (from each route's P):\n"
                "    lambda   analytic      cubic         smooth        stress: analytic  cubic     smooth\n");
         for (q = 0; q < nq; q++) {
@@ -251,12 +253,55 @@ int main(int argc, char **argv)
                 if (ss < pl_s_lo) pl_s_lo = ss;
                 if (ss > pl_s_hi) pl_s_hi = ss;
             }
+            if (lam >= 1.05 && lam <= 2.8) { /* inside the plateau, away from its kinks */
+                if (fabs(ss - sa) > in_s) in_s = fabs(ss - sa);
+                if (fabs(sc - sa) > in_c) in_c = fabs(sc - sa);
+            }
         }
         printf("    max relative energy error vs analytic: smooth %.2e, cubic %.2e; max |W_smooth - W_cubic| %.2e\n"
                "    plateau lambda in [1.02, 2.9]: stress smooth %.5f .. %.5f, max |dev| %.2e; cubic %.5f .. %.5f, max |dev| %.2e"
-               " (analytic 0.05782 .. 0.17118)\n", es, ec, dsc, pl_s_lo, pl_s_hi, dsa, pl_c_lo, pl_c_hi, dca);
+               " (analytic 0.05782 .. 0.17118)\n"
+               "    inside the plateau (lambda 1.05 .. 2.8): max |dev| smooth %.2e, cubic %.2e\n",
+               es, ec, dsc, pl_s_lo, pl_s_hi, dsa, pl_c_lo, pl_c_hi, dca, in_s, in_c);
         CHECK_MSG(es < 1e-2, "stripe energy (smooth) off by %g", es);
         CHECK_MSG(es <= ec * 1.05, "stripe energies less accurate than the cubic's: %g vs %g", es, ec);
+        CHECK_MSG(dsa <= dca * 1.05, "plateau stress less accurate than the cubic's: %g vs %g", dsa, dca);
+    }
+
+    /* [3b] the soft valley: held-out samples of the fit's kind 2 (another seed), full search */
+    {
+        enum { N = 2000 };
+        static double buf[19 * N];
+        double sm = 0, sx = 0, cm = 0, cx = 0, pm = 0, px = 0, pcm = 0, pcx = 0;
+        int n = 0;
+        lce_tab_smooth_samples(buf, N, t, 31337, 3.95, 2, 0);
+        for (k = 0; k < N; k++) {
+            double *F = buf + 19 * k, Wx = buf[19 * k + 9], *Px = buf + 19 * k + 10, W, P[9], Wc, Pc[9], e;
+            double D[9], Dx[9], Dc[9], d = 0, dc = 0, nx = 0;
+            if (!(Wx < HUGE_VAL)) continue;
+            lce_tab_smooth_eval(s, NULL, F, &W, P);
+            lce_tab_eval(t, NULL, F, &Wc, Pc, NULL);
+            e = fabs(W - Wx) / Wx; sm += e; if (e > sx) sx = e;
+            e = fabs(Wc - Wx) / Wx; cm += e; if (e > cx) cx = e;
+            dev(D, P, F); dev(Dx, Px, F); dev(Dc, Pc, F);
+            for (i = 0; i < 9; i++) {
+                d += (D[i] - Dx[i]) * (D[i] - Dx[i]);
+                dc += (Dc[i] - Dx[i]) * (Dc[i] - Dx[i]);
+                nx += Px[i] * Px[i];
+            }
+            d = sqrt(d / nx); dc = sqrt(dc / nx);
+            pm += d; pcm += dc;
+            if (d > px) px = d;
+            if (dc > pcx) pcx = dc;
+            n++;
+        }
+        sm /= n; cm /= n; pm /= n; pcm /= n;
+        printf("[3b] soft valley (the ground state stretched across n0, perturbed), %d held-out F:\n"
+               "    energy: smooth mean %.2e max %.2e; cubic mean %.2e max %.2e\n"
+               "    stress |dev(P - Px)|/|Px|: smooth mean %.2e max %.2e; cubic mean %.2e max %.2e\n",
+               n, sm, sx, cm, cx, pm, px, pcm, pcx);
+        CHECK(n > N / 2);
+        CHECK_MSG(sm <= cm && pm <= pcm, "soft valley: smooth less accurate than cubic (%g, %g vs %g, %g)", sm, pm, cm, pcm);
     }
 
     /* [4] P(I); stress = dW/dF; continuity scans against the cubic route */
