@@ -67,7 +67,11 @@ build/cxx_check: tests/cxx_check.cpp lce.h | build
 	  $(CXX) -O1 -Wall -Wextra -pedantic -I. -o $@ tests/cxx_check.cpp $(LDFLAGS) $(LDLIBS); \
 	else printf '#!/bin/sh\necho "no C++ compiler: skipped"\necho "0 passed, 0 failed"\n' > $@; chmod +x $@; fi
 
-test: all $(TESTS) build/static_check build/cxx_check
+# tools/: analysis programs of the validation (built with the tests, which exercise them)
+build/crease_branches: tools/crease_branches.c lce.h | build
+	$(CC) $(ALLFLAGS) -o $@ $< $(LDFLAGS) $(LDLIBS)
+
+test: all $(TESTS) build/static_check build/cxx_check build/crease_branches
 	@sh tests/run.sh $(TESTS) build/static_check build/cxx_check
 
 bench: all $(BENCHES)

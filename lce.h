@@ -1,4 +1,4 @@
-/* lce.h - v0.6.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.7.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -97,6 +97,8 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.7.0  The smooth law's fit samples the soft valley (extra_soft) and no longer depends on a
+            fit beside the table; data/r2_ls2_a0.05.lces refitted.
      0.6.0  The tangent preconditioner on the y-Fourier modes (tangent_modes; complex band
             Cholesky per mode); its default (one mode) as in 0.5.0.
      0.5.0  The static solver's exact tangent preconditioner (precond = 5; in 3D on the
@@ -128,9 +130,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 6
+#define LCE_VERSION_MINOR 7
 #define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.6.0"
+#define LCE_VERSION_STRING "0.7.0"
 
 #include <stddef.h>
 #include <stdint.h>

@@ -303,7 +303,7 @@ int main(void)
     {
         static const char *sc[] = {"default 12", "nh_crease 113", "nh_crease_small 20", "ni_clamped 21",
                                    "ni_clamped_small 5", "ni_free 21", "ni_free_small 5", "r2_coarsening 1",
-                                   "r2_small 3", NULL};
+                                   "r2_small 3", "nh_crease_unload 58", NULL};
         for (k = 0; sc[k]; k++) {
             char name[64], want[96];
             int n;
@@ -312,6 +312,28 @@ int main(void)
             snprintf(want, sizeof want, "%d stage", n);
             expect(0, want, cmd);
         }
+    }
+
+    /* ---- tools/crease_branches: a synthetic ramp whose creased stages lie above the flat
+       branch E = l^2 by 0.01 (l - 1.9), crossing it at 1.9 on unloading ---- */
+    {
+        char txt[4096];
+        size_t o = 0;
+        int s = 1;
+        double l;
+        for (l = 1.70; l < 2.4001; l += 0.05, s++) /* loading: flat to 2.2, creased above */
+            o += (size_t)snprintf(txt + o, sizeof txt - o, "stage %3d lambda_s %.6f amp/t %.6f E/V %.10e steps 5 converged\n", s,
+                                  l, l > 2.2 ? 0.3 : 0.0, l * l - (l > 2.2 ? 0.01 * (l - 1.9) : 0));
+        for (l = 2.35; l > 1.6999; l -= 0.05, s++) /* unloading: creased down to 1.85 */
+            o += (size_t)snprintf(txt + o, sizeof txt - o, "stage %3d lambda_s %.6f amp/t %.6f E/V %.10e steps 5 converged\n", s,
+                                  l, l > 1.82 ? 0.2 : 0.0, l * l - (l > 1.82 ? 0.01 * (l - 1.9) : 0));
+        drv_put("ramp_summary.txt", txt, -1);
+        snprintf(cmd, sizeof cmd, "\"%s/build/crease_branches\" -o br \"a b=ramp_summary.txt\" > br.txt", drv_root);
+        expect(0, NULL, cmd);
+        CHECK(drv_has("br.txt", "onset on loading 2.250, last creased on unloading 1.850, creased = flat energy at 1.9000"));
+        CHECK(drv_has("br.csv", "a b,") && drv_exists("br.svg"));
+        expect(2, "LABEL=FILE", "\"$B/../build/crease_branches\" nolabel");
+        expect(1, "cannot open", "\"$B/../build/crease_branches\" x=missing.txt");
     }
 
     /* ---- lce-frames: a checkpoint to an annotated, tiled PNG and a waves row; summaries ---- */
