@@ -615,8 +615,9 @@ typedef struct lce_tab_smooth_stats {
    [1, 1.12], a third in [1, 1.15 ls^3/2], a third within 12 % of the plateau's end ls^3/2),
    l = lambda^-1/2 e^(+-0.2) on the third axis, G normal of size 0.02 on half of them, R random);
    one CG from the table's nearest microstructure, the seedless search when that lands above the
-   cubic table value (kind 2: always, the lower wins). Deterministic (point k from
-   lce_rng_split(seed, k)); independent of a fit beside the table. */
+   cubic table value (kind 2: always, the lower wins; kind 2 with L3 > l3max: W = HUGE_VAL,
+   skipped by the fit). Deterministic (point k from lce_rng_split(seed, k)); independent of a fit
+   beside the table. */
 LCEDEF lce_result lce_tab_smooth_samples(double *out, long n, const lce_table_t *t, uint64_t seed,
                                          double l3max, int kind, int threads);
 /* lce_tab_smooth_fit: fit the spline to a complete table's energies and stresses (and to
@@ -5478,6 +5479,11 @@ LCEDEF lce_result lce_tab_smooth_samples(double *out, long n, const lce_table_t 
         double *q = out + 19 * e;
         lce_rng_split(&rr, seed, (uint64_t)e);
         lce__tsm_random_F(q, &rr, l3max, in.lambda_s, e, kind);
+        if (kind == 2) { /* the soft valley's stretches are set by ls: keep L3 <= l3max */
+            double C[9], w[3], V[9];
+            lce_m3_mul_tn(C, q, q);
+            if (lce_eig3_sym_fast(C, w, V, NULL) != LCE_OK || sqrt(fmax(w[0], fmax(w[1], w[2]))) > l3max) { q[9] = HUGE_VAL; continue; }
+        }
         if (lce__tsm_exact(t, q, kind == 2, q + 9, q + 10) != LCE_OK) q[9] = HUGE_VAL;
     }
     return LCE_OK;

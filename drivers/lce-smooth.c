@@ -1,6 +1,7 @@
-/* lce-smooth: fit the smooth (C2, variational) evaluator of a relaxed-energy table: a cubic
-   B-spline of W over smooth invariants of C = F^T F with n0, fitted to the table's energies and
-   stresses and to extra exactly re-minimised samples (lce.h section 7.6).
+/* lce-smooth: fit the smooth (variational) evaluator of a relaxed-energy table: a B-spline of W
+   (quadratic, C1, by default) over smooth invariants of C = F^T F with n0, fitted to the table's
+   energies and stresses and to extra exactly re-minimised samples: random, uniform in the SI
+   angles, and on the soft valley (lce.h section 7.6).
 
      lce-smooth data/r2_ls2_a0.05.lcet -o data/r2_ls2_a0.05.lces
      lce-smooth --grid 36,12,12,8 --samples 40000 --iter 400 TABLE.lcet -o OUT.lces
@@ -109,6 +110,10 @@ int main(int argc, char **argv)
         else p.table = k;
     }
     if (!p.table || !p.out) { usage(stderr); return 2; }
+    if (p.o.extra < 0 || p.o.extra_angles < 0 || p.o.extra_soft < 0) {
+        fprintf(stderr, "lce-smooth: --samples, --samples-angles and --samples-soft want counts >= 0\n");
+        return 2;
+    }
     if (lce_tab_load(&t, p.table, err, sizeof err) != LCE_OK) { fprintf(stderr, "lce-smooth: %s\n", err); return 1; }
     p.o.progress = progress;
     p.o.user = &p;

@@ -314,6 +314,10 @@ int main(void)
         }
     }
 
+    /* ---- lce-smooth: negative sample counts refused before any work ---- */
+    expect(2, "counts >= 0", "$B/lce-smooth --samples-soft -3 x.lcet -o y.lces");
+    expect(2, "counts >= 0", "$B/lce-smooth --samples -1 x.lcet -o y.lces");
+
     /* ---- tools/crease_branches: a synthetic ramp whose creased stages lie above the flat
        branch E = l^2 by 0.01 (l - 1.9), crossing it at 1.9 on unloading ---- */
     {

@@ -267,6 +267,13 @@ int main(void)
         long k;
         CHECK(lce_tab_smooth_samples(buf, NS, t, 11, 3.95, 2, 1) == LCE_OK);
         CHECK(lce_tab_smooth_samples(buf, 1, t, 11, 3.95, 3, 1) == LCE_ERR_ARGS);
+        { /* above l3max: skipped (l3max = 1.0001: every isochoric F but I lies above it) */
+            double b2[19 * 6];
+            int nb = 0;
+            CHECK(lce_tab_smooth_samples(b2, 6, t, 11, 1.0001, 2, 1) == LCE_OK);
+            for (k = 0; k < 6; k++) nb += !(b2[19 * k + 9] < HUGE_VAL);
+            CHECK_MSG(nb == 6, "soft samples above l3max kept: %d of 6 skipped", nb);
+        }
         for (k = 0; k < NS; k++) {
             const double *F = buf + 19 * k;
             double C[9], Ft[9], a[3], r, Wx, Px[9];
