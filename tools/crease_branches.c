@@ -76,7 +76,7 @@ int main(int argc, char **argv)
             int s;
             double l, am, e;
             if (sscanf(line, "stage %d lambda_s %lf amp/t %lf E/V %lf", &s, &l, &am, &e) != 4) continue;
-            if (R[nr].n == MAXST) break;
+            if (R[nr].n == MAXST) { fprintf(stderr, "crease_branches: %s: more than %d stages\n", eq + 1, MAXST); fclose(f); return 1; }
             R[nr].lam[R[nr].n] = l; R[nr].amp[R[nr].n] = am; R[nr].E[R[nr].n] = e;
             R[nr].n++;
         }
