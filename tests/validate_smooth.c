@@ -50,6 +50,18 @@ static void dev(double D[9], const double P[9], const double F[9])
     lce_m3_inv(Fi, F);
     for (i = 0; i < 9; i++) D[i] = P[i] - pf * Fi[3 * (i % 3) + i / 3];
 }
+/* |dev(P - Px)| / |Px| (Frobenius) */
+static double dev_err(const double P[9], const double Px[9], const double F[9])
+{
+    double D[9], Dx[9], d = 0, nx = 0;
+    int i;
+    dev(D, P, F); dev(Dx, Px, F);
+    for (i = 0; i < 9; i++) {
+        d += (D[i] - Dx[i]) * (D[i] - Dx[i]);
+        nx += Px[i] * Px[i];
+    }
+    return sqrt(d / nx);
+}
 
 /* ---- stripe domains (as validate_relax [4]) ---- */
 typedef struct stripe { double lam, ls, alpha; const lce_table_t *t; const lce_tab_smooth_t *s; int mode; } stripe;
@@ -154,7 +166,7 @@ int main(int argc, char **argv)
         double sm = 0, sx = 0, cm = 0, cx = 0, pm = 0, px = 0, pcm = 0, pcx = 0, wh[4] = {0, 0, 0, 0}, whW[4] = {0, 0, 0, 0};
         lce_rng_seed(&rng, 99991);
         for (k = 0; k < N; k++) {
-            double F[9], Wx, Px[9], W, P[9], Wc, Pc[9], e, D[9], Dx[9], Dc[9], d = 0, dc = 0, nx = 0, L[3];
+            double F[9], Wx, Px[9], W, P[9], Wc, Pc[9], e, d, dc, L[3];
             random_iso(F, &rng, 3.95);
             lce_tab_exact(t, NULL, F, NULL, &Wx, Px, NULL, NULL);
             lce_tab_smooth_eval(s, NULL, F, &W, P);
@@ -162,13 +174,7 @@ int main(int argc, char **argv)
             e = fabs(W - Wx) / Wx; sm += e / N;
             if (e > sx) { sx = e; lce_inv_decompose(F, NULL, whW, L, NULL, NULL); }
             e = fabs(Wc - Wx) / Wx; cm += e / N; if (e > cx) cx = e;
-            dev(D, P, F); dev(Dx, Px, F); dev(Dc, Pc, F);
-            for (i = 0; i < 9; i++) {
-                d += (D[i] - Dx[i]) * (D[i] - Dx[i]);
-                dc += (Dc[i] - Dx[i]) * (Dc[i] - Dx[i]);
-                nx += Px[i] * Px[i];
-            }
-            d = sqrt(d / nx); dc = sqrt(dc / nx);
+            d = dev_err(P, Px, F); dc = dev_err(Pc, Px, F);
             pm += d / N; pcm += dc / N;
             if (d > px) { px = d; lce_inv_decompose(F, NULL, wh, L, NULL, NULL); }
             if (dc > pcx) pcx = dc;
@@ -277,19 +283,13 @@ int main(int argc, char **argv)
         lce_tab_smooth_samples(buf, N, t, 31337, 3.95, 2, 0);
         for (k = 0; k < N; k++) {
             double *F = buf + 19 * k, Wx = buf[19 * k + 9], *Px = buf + 19 * k + 10, W, P[9], Wc, Pc[9], e;
-            double D[9], Dx[9], Dc[9], d = 0, dc = 0, nx = 0;
+            double d, dc;
             if (!(Wx < HUGE_VAL)) continue;
             lce_tab_smooth_eval(s, NULL, F, &W, P);
             lce_tab_eval(t, NULL, F, &Wc, Pc, NULL);
             e = fabs(W - Wx) / Wx; sm += e; if (e > sx) sx = e;
             e = fabs(Wc - Wx) / Wx; cm += e; if (e > cx) cx = e;
-            dev(D, P, F); dev(Dx, Px, F); dev(Dc, Pc, F);
-            for (i = 0; i < 9; i++) {
-                d += (D[i] - Dx[i]) * (D[i] - Dx[i]);
-                dc += (Dc[i] - Dx[i]) * (Dc[i] - Dx[i]);
-                nx += Px[i] * Px[i];
-            }
-            d = sqrt(d / nx); dc = sqrt(dc / nx);
+            d = dev_err(P, Px, F); dc = dev_err(Pc, Px, F);
             pm += d; pcm += dc;
             if (d > px) px = d;
             if (dc > pcx) pcx = dc;
