@@ -756,6 +756,16 @@ LCEDEF void lce_fem_perturb(lce_fem_t *fem, double amp, lce_rng_t *rng);
    cos(2 pi (i X/Lx + j Y/Ly)), fading linearly from the top (z = 0) to the clamped bottom. Two waves
    (1, 1) and (-1, 1) seed the cross-hatch 2 cos(2 pi X/Lx) cos(2 pi Y/Ly); one seeds a stripe. */
 LCEDEF void lce_fem_perturb_wave(lce_fem_t *fem, double amp, int i, int j);
+/* Mesh sequencing (solve on a coarse mesh, carry the state over, finish on the fine one; or start
+   a unit cell from its neighbour's equilibrium): set fem's displacement from `from`, a state of
+   a slab of the same thickness on any other mesh (nx, ny, nz). The deformation is carried over
+   in fractional coordinates: with S = diag(Lx/Lx', Ly/Ly', 1) (primes: `from`; S = I when the
+   boxes agree), x(X) = S x'(S^-1 X), x' interpolated trilinearly from the node grid of `from`
+   (periodic in x, y). Exact at nodes the two grids share and for fields linear in z; a smooth
+   field is carried with an O(h'^2) error; a crease is smeared over h'. v = 0, the solver reset,
+   clamped nodes keep u = 0. LCE_ERR_ARGS: the thicknesses differ (by more than 1e-12
+   relative) or one slab's top is clamped and the other's free. */
+LCEDEF lce_result lce_fem_interpolate(lce_fem_t *fem, const lce_fem_t *from);
 
 typedef struct lce_fem_stats {
     long steps;        /* steps since the solver reset */
@@ -952,6 +962,11 @@ LCEDEF lce_result lce_fem_write_vtk(const char *path, lce_fem_t *fem, const lce_
    checksum); extra may be NULL; *nextra gets the stored count (at most maxextra copied). */
 LCEDEF lce_result lce_fem_save(const lce_fem_t *fem, const char *path, const double *extra, int nextra);
 LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, int maxextra, int *nextra);
+/* the mesh a checkpoint was written for (n, L, clamp_top, split, volumetric, vol_element; contact
+   is not stored and comes back 0): create a fem with it to lce_fem_load the file, e.g. for
+   lce_fem_interpolate. LCE_ERR_IO (cannot open), LCE_ERR_FORMAT (not a checkpoint); the
+   checksum is verified by lce_fem_load, not here. */
+LCEDEF lce_result lce_fem_checkpoint_mesh(const char *path, lce_fem_mesh_options_t *o);
 
 
 
@@ -7338,6 +7353,45 @@ LCEDEF void lce_fem_perturb_wave(lce_fem_t *fem, double amp, int i, int j)
 }
 
 
+/* Mesh sequencing. The fractional position of node (i, j, k) on the grid of `from` is computed
+   from the indices (i nx'/nx, ...), not from X / h', so that nodes the grids share land on a
+   node of `from` exactly (weights 0 and 1, no round-off). */
+LCEDEF lce_result lce_fem_interpolate(lce_fem_t *fem, const lce_fem_t *from)
+{
+    const long nxy = (long)fem->nx * fem->ny;
+    double S[3], A[9];
+    long a;
+    int q, r;
+    if (!fem->u || !from->u || fabs(fem->L[2] - from->L[2]) > 1e-12 * fem->L[2] || fem->clamp_top != from->clamp_top)
+        return LCE_ERR_ARGS;
+    S[0] = fem->L[0] / from->L[0]; S[1] = fem->L[1] / from->L[1]; S[2] = 1.0;
+    /* x = S (Fbar' S^-1 X + u') = Fbar X + u:  u = S u' + (S Fbar' S^-1 - Fbar) X */
+    for (q = 0; q < 3; q++)
+        for (r = 0; r < 3; r++) A[3 * q + r] = S[q] * from->Fbar[3 * q + r] / S[r] - fem->Fbar[3 * q + r];
+    for (a = 0; a < fem->nnodes; a++) {
+        const int i = (int)(a % fem->nx), j = (int)((a / fem->nx) % fem->ny), k = (int)(a / nxy);
+        double s[3], X[3], up[3] = {0, 0, 0};
+        int i0[3], c;
+        if (lce_fem_node_fixed(fem, a)) { fem->u[3 * a] = fem->u[3 * a + 1] = fem->u[3 * a + 2] = 0; continue; }
+        s[0] = (double)((long)i * from->nx) / fem->nx;
+        s[1] = (double)((long)j * from->ny) / fem->ny;
+        s[2] = (double)((long)k * (from->nz - 1)) / (fem->nz - 1);
+        for (q = 0; q < 3; q++) { i0[q] = (int)floor(s[q]); s[q] -= i0[q]; }
+        if (i0[2] > from->nz - 2) { i0[2] = from->nz - 2; s[2] = 1.0; } /* the top layer */
+        for (c = 0; c < 8; c++) {
+            const double w = (c & 1 ? s[0] : 1 - s[0]) * (c & 2 ? s[1] : 1 - s[1]) * (c & 4 ? s[2] : 1 - s[2]);
+            const long nd = lce_fem_node(from, i0[0] + (c & 1), i0[1] + ((c >> 1) & 1), i0[2] + ((c >> 2) & 1));
+            if (w == 0) continue;
+            for (q = 0; q < 3; q++) up[q] += w * from->u[3 * nd + q];
+        }
+        lce_fem_node_ref(fem, a, X);
+        for (q = 0; q < 3; q++) fem->u[3 * a + q] = S[q] * up[q] + A[3 * q] * X[0] + A[3 * q + 1] * X[1] + A[3 * q + 2] * X[2];
+    }
+    lce_fem_solver_reset(fem);
+    return LCE_OK;
+}
+
+
 /* ---- 8.3 solvers -------------------------------------------------------------------------- */
 LCEDEF lce_fem_solve_options_t lce_fem_solve_options_default(void)
 {
@@ -9723,6 +9777,31 @@ done:
     fclose(fp);
     LCE_FREE(ex); LCE_FREE(u); LCE_FREE(v); LCE_FREE(sbuf);
     return r;
+}
+
+
+LCEDEF lce_result lce_fem_checkpoint_mesh(const char *path, lce_fem_mesh_options_t *o)
+{
+    FILE *fp = fopen(path, "rb");
+    char mg[8];
+    uint64_t h = LCE_FNV1A_INIT;
+    int32_t hdr[6];
+    double L[3], Fb[9], sd[6];
+    int ok, a;
+    if (!fp) return LCE_ERR_IO;
+    ok = fread(mg, 1, 8, fp) == 8 && memcmp(mg, LCE__FEM_MAGIC, 8) == 0 && lce__le_read(fp, hdr, 4, 6, &h) &&
+         lce__le_read(fp, L, 8, 3, &h) && lce__le_read(fp, Fb, 8, 9, &h) && lce__le_read(fp, sd, 8, 6, &h);
+    fclose(fp);
+    if (!ok || hdr[0] < 1 || hdr[1] < 1 || hdr[2] < 2 || (hdr[3] != 0 && hdr[3] != 1)) return LCE_ERR_FORMAT;
+    for (a = 0; a < 3; a++) if (!(L[a] > 0 && L[a] < 1e300)) return LCE_ERR_FORMAT;
+    *o = lce_fem_mesh_options_default();
+    for (a = 0; a < 3; a++) { o->n[a] = hdr[a]; o->L[a] = L[a]; }
+    o->clamp_top = hdr[3];
+    o->split = hdr[4] & 15;
+    o->volumetric = hdr[4] >> 4;
+    o->vol_element = sd[5];
+    o->contact = 0;
+    return LCE_OK;
 }
 
 

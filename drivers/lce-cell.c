@@ -67,6 +67,7 @@ typedef struct cell_params {
     double step;                 /* window step in units of t */
     int step_nodes;              /* > 0: the step is this many base spacings (exact spacing) */
     double fine, fine2;          /* spacing refinement of the optimum cell(s); fine2 0 = none */
+    double coarse;               /* > 0: mesh sequencing, each cell first on F times its nodes per length */
     int jobs;                    /* parallel jobs for --run */
     int max_windows;
     const char *cells_csv;       /* also merge the row(s) into this file */
@@ -98,6 +99,7 @@ static const cell_opt cell_opts[] = {
     {"--step-nodes", "N", "0", "step of N base spacings, estimate rounded to whole spacings: every cell keeps the base spacing exactly, the optimum and onset cells their refined spacing (periods rounded to whole spacings; 0: --step), 0..64"},
     {"--fine", "F", "1.5", "the optimum cell's nodes per length relative to the base scene, in [1, 4]"},
     {"--fine2", "F", "0", "a second mesh of the optimum cell for the convergence tolerance (0 = none), in [1, 4]"},
+    {"--coarse", "F", "0", "mesh sequencing: run every cell first on F times its nodes per length (same box, the base protocol), then the cell from that state at the protocol's last value, without noise (0 = off), in [0.25, 0.9]"},
     {"-j", "N", "1", "jobs run at the same time by --run, 1..64"},
     {"--max-windows", "N", "6", "give up (exit 3) when no window holds the minimum after N windows, 1..64"},
     {"--cells-csv", "FILE", "(none)", "also merge the optimum's row(s) into FILE (e.g. results/cells.csv)"},
@@ -184,6 +186,7 @@ static int cell_parse_args(cell_params *P, int argc, char **argv)
         else if (!strcmp(a, "--step")) { CELL_NUM(1e-6, 1, P->step); if (P->step <= 0) { fprintf(stderr, "lce-cell: --step must be > 0\n"); return CELL_EUSAGE; } }
         else if (!strcmp(a, "--step-nodes")) { CELL_NUM(0, 64, x); if (x != floor(x)) { fprintf(stderr, "lce-cell: --step-nodes '%s' is not an integer\n", v); return CELL_EUSAGE; } P->step_nodes = (int)x; }
         else if (!strcmp(a, "--fine")) { CELL_NUM(1, 4, P->fine); }
+        else if (!strcmp(a, "--coarse")) { CELL_NUM(0, 0.9, P->coarse); if (P->coarse != 0 && P->coarse < 0.25) { fprintf(stderr, "lce-cell: --coarse is 0 or in [0.25, 0.9]\n"); return CELL_EUSAGE; } }
         else if (!strcmp(a, "--fine2")) { CELL_NUM(0, 4, P->fine2); if (P->fine2 != 0 && P->fine2 < 1) { fprintf(stderr, "lce-cell: --fine2 is 0 or in [1, 4]\n"); return CELL_EUSAGE; } }
         else if (!strcmp(a, "-j")) { CELL_NUM(1, 64, x); if (x != floor(x)) { fprintf(stderr, "lce-cell: -j '%s' is not an integer\n", v); return CELL_EUSAGE; } P->jobs = (int)x; }
         else if (!strcmp(a, "--max-windows")) { CELL_NUM(1, CELL_MAXWIN, x); if (x != floor(x)) { fprintf(stderr, "lce-cell: --max-windows '%s' is not an integer\n", v); return CELL_EUSAGE; } P->max_windows = (int)x; }
@@ -664,14 +667,14 @@ static void cell_job_make(cell_job *J, const cell_state *S, const char *name, do
 static int cell_job_write(const cell_state *S, const cell_job *J, const char *what, const char *const *extra, int nextra)
 {
     char lx[40], ly[40], nx[16], ny[16], nz[16];
-    const char *ov[2 * 16];
+    const char *ov[2 * 24];
     int k = 0, e;
     snprintf(lx, sizeof lx, "%.10g", J->Lx); snprintf(ly, sizeof ly, "%.10g", J->Ly);
     snprintf(nx, sizeof nx, "%d", J->nx); snprintf(ny, sizeof ny, "%d", J->ny); snprintf(nz, sizeof nz, "%d", J->nz);
     ov[k++] = "Lx"; ov[k++] = lx; ov[k++] = "Ly"; ov[k++] = ly;
     ov[k++] = "nx"; ov[k++] = nx; ov[k++] = "ny"; ov[k++] = ny; ov[k++] = "nz"; ov[k++] = nz;
     ov[k++] = "out"; ov[k++] = J->out;
-    for (e = 0; e < nextra && k < 2 * 16; e++) { ov[k++] = extra[2 * e]; ov[k++] = extra[2 * e + 1]; }
+    for (e = 0; e < nextra && k < 2 * 24; e++) { ov[k++] = extra[2 * e]; ov[k++] = extra[2 * e + 1]; }
     return cell_write_scene(S->B, J->scene, what, ov, k / 2);
 }
 
@@ -693,13 +696,66 @@ static int cell_job_status(const cell_job *J, cell_summary *sm)
 
 static void cell_cell_name(char *b, size_t n, int p, int q) { snprintf(b, n, "x%+d_y%+d", p, q); }
 
+/* Write job J's scene (what: its description) and report its state: 1 done (summary in *sm; its
+   wall time includes the coarse run's), 0 missing (*run: the job to run next), or a negative
+   error code. With --coarse F, J is run in two jobs (mesh sequencing, lce_fem_interpolate): <out>_coarse on
+   F times J's nodes per length in J's box with the base protocol, then J from its final state
+   (start = <out>_coarse.ckpt) at the protocol's last value, without noise: the pattern forms on
+   the cheap mesh and the fine mesh only refines it. */
+static int cell_job_prepare(const cell_state *S, const cell_job *J, const char *what, cell_summary *sm, cell_job *run)
+{
+    const cell_params *P = S->P;
+    const scene_t *b = &S->B->sc;
+    cell_job C;
+    cell_summary cs;
+    char cwhat[200], start[CELL_PATH + 8], last[40];
+    const char *ex[2 * 10];
+    int n = 0, st, rc;
+    if (!(P->coarse > 0)) {
+        if ((rc = cell_job_write(S, J, what, NULL, 0))) return -rc;
+        st = cell_job_status(J, sm);
+        if (st == 0) *run = *J;
+        return st;
+    }
+    C = *J;
+    C.nx = (int)floor(J->nx * P->coarse + 0.5); if (C.nx < 2) C.nx = 2;
+    C.ny = (int)floor(J->ny * P->coarse + 0.5); if (C.ny < 2) C.ny = 2;
+    C.nz = (int)floor((J->nz - 1) * P->coarse + 0.5) + 1; if (C.nz < 2) C.nz = 2;
+    snprintf(C.out, sizeof C.out, "%.900s_coarse", J->out);
+    snprintf(C.scene, sizeof C.scene, "%.999s.scene", C.out);
+    snprintf(C.summary, sizeof C.summary, "%.999s_summary.txt", C.out);
+    snprintf(cwhat, sizeof cwhat, "coarse run (nodes x %.3g) of %.150s", P->coarse, what);
+    if ((rc = cell_job_write(S, &C, cwhat, NULL, 0))) return -rc;
+    snprintf(start, sizeof start, "%s.ckpt", C.out);
+    ex[n++] = "start"; ex[n++] = start;
+    ex[n++] = "noise"; ex[n++] = "0";
+    if (b->ramp != RAMP_NONE) {
+        static const char *drop[] = {"ramp", "ramp_from", "ramp_to", "ramp_step", "unload", "unload_to", "noise_each_stage", NULL};
+        int d;
+        for (d = 0; drop[d]; d++) { ex[n++] = drop[d]; ex[n++] = NULL; }
+        snprintf(last, sizeof last, "%.17g", b->unload ? b->unload_to : b->ramp_to);
+        ex[n++] = b->ramp == RAMP_F ? "f" : "lambda_s"; ex[n++] = last;
+    }
+    if ((rc = cell_job_write(S, J, what, ex, n / 2))) return -rc;
+    st = cell_job_status(J, sm);
+    if (st != 0) {
+        if (st == 1 && sm->wall >= 0 && cell_job_status(&C, &cs) == 1) { if (cs.wall >= 0) sm->wall += cs.wall; cell_summary_free(&cs); }
+        return st;
+    }
+    st = cell_job_status(&C, &cs);
+    if (st < 0) return st;
+    if (st == 1) cell_summary_free(&cs);
+    *run = st == 1 ? *J : C;
+    return 0;
+}
+
 /* Walk the windows from the first, as far as the finished runs allow. Fills S->todo with the
    missing jobs of the first unfinished step (a window, or the optimum cells). Returns CELL_OK,
    or an error code. */
 static int cell_state_build(cell_state *S)
 {
     const cell_params *P = S->P;
-    int pc = 0, qc = 0, w, k, rc;
+    int pc = 0, qc = 0, w, k;
     S->nwin = 0; S->converged = 0; S->ntodo = 0; S->nstep = 0;
     for (w = 0; w < P->max_windows; w++) {
         cell_window *W = &S->win[S->nwin++];
@@ -721,12 +777,10 @@ static int cell_state_build(cell_state *S)
                 }
                 snprintf(what, sizeof what, "window %d, calibrated cell (%+d, %+d): Lx/t = %.4f, Ly/t = %.4f",
                          w, pc + i, qc + j, J.Lx / S->B->t, J.Ly / S->B->t);
-                rc = cell_job_write(S, &J, what, NULL, 0);
-                if (rc) return rc;
-                S->stepjobs[S->nstep++] = J;
-                st = cell_job_status(&J, &sm);
+                st = cell_job_prepare(S, &J, what, &sm, &S->todo[S->ntodo]);
                 if (st < 0) return -st;
-                if (st == 0) { S->todo[S->ntodo++] = J; missing++; W->E[k] = HUGE_VAL; continue; }
+                S->stepjobs[S->nstep++] = J;
+                if (st == 0) { S->ntodo++; missing++; W->E[k] = HUGE_VAL; continue; }
                 W->E[k] = sm.epv; W->amp[k] = sm.have_amp ? sm.amp : -1; W->conv[k] = sm.converged; W->wall[k] = sm.wall;
                 cell_summary_free(&sm);
             }
@@ -1105,10 +1159,9 @@ static int cell_search(cell_state *S)
             cell_opt_job(&opt[k], S, k + 1);
             snprintf(what, sizeof what, "optimum cell a1/t = %.6f, a2/t = %.6f, spacing / %.3g", S->a1s / S->B->t, S->a2s / S->B->t,
                      k ? P->fine2 : P->fine);
-            if ((rc = cell_job_write(S, &opt[k], what, NULL, 0))) return rc;
-            st = cell_job_status(&opt[k], &sm[k]);
+            st = cell_job_prepare(S, &opt[k], what, &sm[k], &S->todo[S->ntodo]);
             if (st < 0) { for (st = 0; st < k && st < nfin; st++) cell_summary_free(&sm[st]); return -st; }
-            if (st == 0) S->todo[S->ntodo++] = opt[k];
+            if (st == 0) S->ntodo++;
             else nfin++;
         }
         if ((rc = cell_write_joblists(S, S->todo, S->ntodo))) return rc;

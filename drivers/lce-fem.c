@@ -109,6 +109,7 @@ typedef struct run {
     int nonfinite;         /* the monitor saw a non-finite energy or residual */
     int ckpt_failed;       /* a periodic checkpoint could not be written (exit 3 at the end) */
     int frame_failed;      /* a frame could not be written (exit 3 at the end) */
+    int interpolated[3];   /* start = a checkpoint of another mesh: its nodes (else 0) */
 } run;
 
 static const char *param_name(const run *R)
@@ -764,6 +765,62 @@ static int finish(run *R)
     return rc;
 }
 
+/* start = FILE: the state of a checkpoint. Of this mesh: its u as it is. Of another mesh of the
+   same slab thickness (mesh sequencing: a coarser run of this slab, or a neighbouring cell):
+   interpolated onto this mesh (lce_fem_interpolate). CLI_OK, or CLI_INPUT after a message. */
+static int start_from(run *R)
+{
+    const char *p = R->sc.start;
+    const int line = given(&R->sc, "start");
+    lce_fem_mesh_options_t mo;
+    lce_fem_t from;
+    lce_result r;
+    errno = 0;
+    r = lce_fem_checkpoint_mesh(p, &mo);
+    if (r != LCE_OK) {
+        cli_err("%s:%d: start checkpoint '%s': %s", R->scene_path, line, p,
+                r == LCE_ERR_IO ? strerror(errno ? errno : ENOENT) : "not an lce-fem checkpoint");
+        return CLI_INPUT;
+    }
+    if (mo.n[0] == R->fem.nx && mo.n[1] == R->fem.ny && mo.n[2] == R->fem.nz && fabs(mo.L[0] - R->fem.L[0]) <= 1e-12 * R->fem.L[0] &&
+        fabs(mo.L[1] - R->fem.L[1]) <= 1e-12 * R->fem.L[1] && fabs(mo.L[2] - R->fem.L[2]) <= 1e-12 * R->fem.L[2]) {
+        r = lce_fem_load(&R->fem, p, NULL, 0, NULL);
+        if (r != LCE_OK) {
+            cli_err("%s:%d: start checkpoint '%s': %s", R->scene_path, line, p,
+                    r == LCE_ERR_IO ? strerror(errno ? errno : EIO)
+                                    : "its mesh is this scene's, but its split, volumetric term or vol_element differ, or it is corrupt");
+            return CLI_INPUT;
+        }
+        lce_fem_solver_reset(&R->fem);
+        return CLI_OK;
+    }
+    if (fabs(mo.L[2] - R->fem.L[2]) > 1e-12 * R->fem.L[2] || mo.clamp_top != R->fem.clamp_top) {
+        cli_err("%s:%d: start checkpoint '%s' is of a slab with Lz = %g, %s top; this scene's has Lz = %g, %s top: "
+                "a state is carried over only to a slab of the same thickness and clamping",
+                R->scene_path, line, p, mo.L[2], mo.clamp_top ? "clamped" : "free", R->fem.L[2], R->fem.clamp_top ? "clamped" : "free");
+        return CLI_INPUT;
+    }
+    if ((r = lce_fem_create(&from, &mo)) != LCE_OK) {
+        cli_err("%s:%d: start checkpoint '%s' (%d x %d x %d nodes): %s", R->scene_path, line, p, mo.n[0], mo.n[1], mo.n[2], lce_result_string(r));
+        return CLI_INPUT;
+    }
+    errno = 0;
+    r = lce_fem_load(&from, p, NULL, 0, NULL);
+    if (r == LCE_OK) r = lce_fem_interpolate(&R->fem, &from);
+    if (r != LCE_OK) {
+        cli_err("%s:%d: start checkpoint '%s': %s", R->scene_path, line, p,
+                r == LCE_ERR_IO ? strerror(errno ? errno : EIO) : r == LCE_ERR_FORMAT ? "corrupt (checksum or length)" : lce_result_string(r));
+        lce_fem_free(&from);
+        return CLI_INPUT;
+    }
+    fprintf(stderr, "lce-fem: start: %s (%d x %d x %d nodes on %g x %g x %g) interpolated onto %d x %d x %d on %g x %g x %g\n",
+            p, from.nx, from.ny, from.nz, from.L[0], from.L[1], from.L[2], R->fem.nx, R->fem.ny, R->fem.nz,
+            R->fem.L[0], R->fem.L[1], R->fem.L[2]);
+    R->interpolated[0] = from.nx; R->interpolated[1] = from.ny; R->interpolated[2] = from.nz;
+    lce_fem_free(&from);
+    return CLI_OK;
+}
+
 static int fem_main(run *R, int argc, char **argv)
 {
     char err[1400];
@@ -823,13 +880,7 @@ static int fem_main(run *R, int argc, char **argv)
     if (resume) {
         if ((rc = resume_from(R, &mid)) != CLI_OK) return rc;
     } else if (R->sc.start[0]) {
-        r = lce_fem_load(&R->fem, R->sc.start, NULL, 0, NULL);
-        if (r != LCE_OK) {
-            cli_err("%s:%d: start checkpoint '%s': %s", R->scene_path, given(&R->sc, "start"), R->sc.start,
-                    r == LCE_ERR_IO ? strerror(errno ? errno : ENOENT) : "not a checkpoint of this mesh");
-            return CLI_INPUT;
-        }
-        lce_fem_solver_reset(&R->fem);
+        if ((rc = start_from(R)) != CLI_OK) return rc;
     }
     if (check) {
         printf("%s: scene ok: law %s, %d x %d x %d nodes, %d stage%s\n", R->scene_path, lce_law_name(R->mat.law),
@@ -846,6 +897,10 @@ static int fem_main(run *R, int argc, char **argv)
                 R->fem.clamp_top ? "clamped" : "free", choice_name(ch_solver, R->sc.solver), choice_name(ch_vol, R->sc.volumetric));
         if (R->fem.vol_element > 0) fprintf(R->log, " (element fraction %g)", R->fem.vol_element);
         fputc('\n', R->log);
+        if (R->interpolated[0])
+            fprintf(R->log, "# start: %s (%d x %d x %d nodes) interpolated onto this mesh\n", R->sc.start,
+                    R->interpolated[0], R->interpolated[1], R->interpolated[2]);
+        else if (R->sc.start[0] && !resume) fprintf(R->log, "# start: %s\n", R->sc.start);
         fprintf(R->log, "# trace:  stage %s step energy kinetic max_force/(mu h^2) amplitude/thickness\n", param_name(R));
     }
     cli_catch_interrupts(&g_stop); /* a second Ctrl-C, a second later, kills at once */

@@ -139,7 +139,7 @@ static const key_t keys[] = {
     K("noise_each_stage", noise_each_stage, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: perturb at every loading stage; 0: only at the start"),
     K("wave", wave, T_TEXT, NULL, "none", 0, 0, 0, NULL, "A i1 j1 [i2 j2 ..]: seed u_z += A Lz cos(2pi(i X/Lx + j Y/Ly)) at the start (A 1 1 -1 1: cross-hatch)"),
     K("seed", seed, T_U64, "1", NULL, 0, 0, 0, NULL, "random seed (unsigned 64-bit integer)"),
-    K("start", start, T_STR, "reference", NULL, 0, 0, 0, ch_start, "reference, or a checkpoint to start from (its u, not its protocol)"),
+    K("start", start, T_STR, "reference", NULL, 0, 0, 0, ch_start, "reference, or a checkpoint to start from (its u, not its protocol); of another mesh of the same thickness: interpolated"),
     K("out", out, T_STR, NULL, "<scene name>", 0, 0, 0, NULL, "output prefix: <out>.log, <out>_summary.txt, <out>_height.csv/.png, ..."),
     K("vtk", vtk, T_ENUM, "none", NULL, 0, 0, 0, ch_vtk, "VTK of the deformed mesh (ParaView) at the end or at every stage"),
     K("height", height, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: top-surface height map <out>_height.csv and .png at the end"),

@@ -373,6 +373,43 @@ static void test_errors(void)
     CHECK(run_cell("--onset", "--collect", "-q", "--lx", "0.09", "--ly", "0.15", "--prefix", prefix, "--fem", fem, base, (char *)NULL) == 1);
 }
 
+/* --coarse: every cell in two jobs, a coarse run with the base protocol, then the cell started
+   from its state at the protocol's last value without noise; the same search and optimum */
+static void test_coarse(void)
+{
+    char fem[700], base[700], prefix[700], row[256];
+    char *sc, *rows, *jobs;
+    int rc, n;
+    snprintf(fem, sizeof fem, "%s", path_in("fake.sh"));
+    put("base_ramp.scene", "Lx = 0.075\nLy = 0.15\nLz = 0.05\nnx = 8\nny = 16\nnz = 5\nlaw = ideal\nlambda_s = 1.5\n"
+                           "max_steps = 200\nramp = f\nramp_from = 0.9\nramp_to = 1\nramp_step = 0.05\nnoise = 0.01\n", 0);
+    snprintf(base, sizeof base, "%s", path_in("base_ramp.scene"));
+    snprintf(prefix, sizeof prefix, "%s/q/c", g_dir);
+    rc = run_cell("--plan", "-q", "--coarse", "0.5", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base, (char *)NULL);
+    CHECK(rc == 0);
+    jobs = cell_read_text(path_in("q/c_jobs.txt"), NULL);
+    CHECK_MSG(jobs && count_lines("q/c_jobs.txt") == 9 && strstr(jobs, "c_x+1_y-1_coarse.scene\n"), "%s", jobs ? jobs : "(none)");
+    free(jobs);
+    sc = cell_read_text(path_in("q/c_x+1_y-1_coarse.scene"), NULL);
+    CHECK_MSG(sc && strstr(sc, "Lx = 0.08\n") && strstr(sc, "nx = 5\n") && strstr(sc, "ny = 8\n") && strstr(sc, "nz = 3\n") &&
+              strstr(sc, "\nramp = f\n") && strstr(sc, "\nnoise = 0.01\n"), "%s", sc ? sc : "(none)");
+    free(sc);
+    sc = cell_read_text(path_in("q/c_x+1_y-1.scene"), NULL);
+    CHECK_MSG(sc && strstr(sc, "Lx = 0.08\n") && strstr(sc, "nx = 9\n") && strstr(sc, "_x+1_y-1_coarse.ckpt\n") && strstr(sc, "\nf = 1\n") &&
+              strstr(sc, "\nnoise = 0\n") && strstr(sc, "# (replaced) ramp = f\n") && !strstr(sc, "\nramp = f"), "%s", sc ? sc : "(none)");
+    free(sc);
+    rc = run_cell("--run", "-q", "-j", "2", "--coarse", "0.5", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base, (char *)NULL);
+    CHECK(rc == 0);
+    n = count_lines("q/runs.log");
+    CHECK_MSG(n == 2 * 19, "%d runs, want 38 (19 cells, each coarse then fine)", n);
+    rows = cell_read_text(path_in("q/c_cells_row.csv"), NULL);
+    snprintf(row, sizeof row, "1.5,0.05,1.850000,3.070000,0.250000,1.000000000000e+00,15x25x7");
+    CHECK_MSG(rows && strstr(rows, row), "%s", rows ? rows : "(no rows)");
+    free(rows);
+    CHECK(run_cell("--plan", "-q", "--coarse", "0.2", "-a", "0.075", "-b", "0.156", "--prefix", prefix, base, (char *)NULL) == 2);
+    CHECK(run_cell("--plan", "-q", "--coarse", "1", "-a", "0.075", "-b", "0.156", "--prefix", prefix, base, (char *)NULL) == 2);
+}
+
 int main(void)
 {
     const char *tmp = getenv("TMPDIR");
@@ -386,6 +423,7 @@ int main(void)
     test_estimate();
     test_search();
     test_step_nodes();
+    test_coarse();
     test_errors();
     test_plot_cells();
     if (!th_fail) { snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir); if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", g_dir); }

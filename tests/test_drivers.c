@@ -299,6 +299,41 @@ int main(void)
     /* ---- resume equals an uninterrupted run ---- */
     test_resume();
 
+    /* ---- start = a checkpoint of another mesh: interpolated (mesh sequencing) ---- */
+    {
+        static char lg[8192];
+        const char *flat = "lambda_s = 1.8\nftol = 1e-9\nheight = 0\nsvg = 0\nnoise = 0\n";
+        const char *fine = "Lx = 0.1\nLy = 0.01\nLz = 0.1\nnx = 20\nny = 1\nnz = 15\nlaw = nh-spont\nprogress = 0\n";
+        char text[2048], *p;
+        double E[2] = {0, 0};
+        long ev[2] = {0, 0};
+        int k;
+        snprintf(text, sizeof text, "%s%sout = seqc\n", BASE, flat);
+        drv_put("seqc.scene", text, -1);
+        expect(0, NULL, "$B/lce-fem seqc.scene");
+        snprintf(text, sizeof text, "%s%sstart = seqc.ckpt\nout = seqf\n", fine, flat);
+        drv_put("seqf.scene", text, -1);
+        expect(0, "seqc.ckpt (10 x 1 x 8 nodes on 0.1 x 0.01 x 0.1) interpolated onto 20 x 1 x 15", "$B/lce-fem seqf.scene");
+        CHECK(drv_has("seqf.log", "# start: seqc.ckpt (10 x 1 x 8 nodes) interpolated onto this mesh"));
+        snprintf(text, sizeof text, "%s%sout = seqd\n", fine, flat);
+        drv_put("seqd.scene", text, -1);
+        expect(0, NULL, "$B/lce-fem seqd.scene");
+        for (k = 0; k < 2; k++) {
+            drv_read(k ? "seqd.log" : "seqf.log", lg, sizeof lg);
+            if ((p = strstr(lg, " evals=")) != NULL) ev[k] = strtol(p + 7, NULL, 10);
+            if ((p = strstr(lg, " E/V=")) != NULL) E[k] = strtod(p + 5, NULL);
+        }
+        /* the flat state is linear in z: carried exactly (without noise), nothing left to relax */
+        CHECK_MSG(E[0] > 0 && fabs(E[0] - E[1]) <= 1e-8 * E[1], "sequenced E/V %.12g, direct %.12g", E[0], E[1]);
+        CHECK_MSG(ev[0] > 0 && 3 * ev[0] < ev[1], "sequenced %ld evaluations, direct %ld", ev[0], ev[1]);
+        snprintf(text, sizeof text, "Lx = 0.1\nLy = 0.01\nLz = 0.12\nnx = 20\nny = 1\nnz = 15\nlaw = nh-spont\nprogress = 0\n%s"
+                                    "start = seqc.ckpt\nout = seqt\n", flat);
+        drv_put("s.scene", text, -1);
+        expect(1, "s.scene:14: start checkpoint 'seqc.ckpt' is of a slab with Lz = 0.1", "$B/lce-fem s.scene");
+        drv_put("s.scene", "Lx = 0.1\nLy = 0.01\nLz = 0.1\nnx = 20\nny = 1\nnz = 15\nlaw = nh-spont\nstart = seqc.scene\n", -1);
+        expect(1, "s.scene:8: start checkpoint 'seqc.scene': not an lce-fem checkpoint", "$B/lce-fem s.scene");
+    }
+
     /* ---- every shipped scene is valid (same keys, same stage counts as before the move) ---- */
     {
         static const char *sc[] = {"default 12", "nh_crease 113", "nh_crease_small 20", "ni_clamped 21",

@@ -880,6 +880,130 @@ static void test_contact(void)
     lce_fem_free(&A); lce_fem_free(&C);
 }
 
+/* ---- mesh sequencing: lce_fem_interpolate and lce_fem_checkpoint_mesh --------------------- */
+static void fill(lce_fem_t *fem, double (*fn)(const double X[3], const double L[3], int q))
+{
+    long a;
+    int q;
+    for (a = 0; a < fem->nnodes; a++) {
+        double X[3];
+        lce_fem_node_ref(fem, a, X);
+        for (q = 0; q < 3; q++) fem->u[3 * a + q] = lce_fem_node_fixed(fem, a) ? 0 : fn(X, fem->L, q);
+    }
+}
+/* periodic in x, y (in fractional coordinates), zero at the clamped bottom */
+static double smooth_u(const double X[3], const double L[3], int q)
+{
+    const double z = 1 + X[2] / L[2], c = 2 * LCE__PI * X[0] / L[0], d = 2 * LCE__PI * X[1] / L[1];
+    return 1e-3 * (q + 1) * z * (1 + z) * (sin(c + 0.3 * q) * cos(d) + 0.5 * cos(2 * c - d));
+}
+static double linz_u(const double X[3], const double L[3], int q) { return 1e-2 * (q + 1) * (1 + X[2] / L[2]); (void)L; }
+static double err_to(lce_fem_t *fine, double (*fn)(const double X[3], const double L[3], int q), double scale_x)
+{
+    double e = 0;
+    long a;
+    int q;
+    for (a = 0; a < fine->nnodes; a++) {
+        double X[3], w;
+        lce_fem_node_ref(fine, a, X);
+        for (q = 0; q < 3; q++) {
+            w = lce_fem_node_fixed(fine, a) ? 0 : (q == 0 ? scale_x : 1) * fn(X, fine->L, q);
+            if (fabs(fine->u[3 * a + q] - w) > e) e = fabs(fine->u[3 * a + q] - w);
+        }
+    }
+    return e;
+}
+static void test_interpolate(void)
+{
+    lce_fem_t c, f, g;
+    lce_fem_mesh_options_t oc = mesh(0.3, 0.2, 0.1, 6, 4, 4), of = mesh(0.3, 0.2, 0.1, 12, 8, 7), om;
+    double e1, e2, rel;
+    long a, bad = 0;
+    int k, q;
+    CHECK(lce_fem_create(&c, &oc) == LCE_OK && lce_fem_create(&f, &of) == LCE_OK);
+    /* shared nodes are exact: coarse -> fine (every other node, nz - 1 doubled) -> coarse by
+       injection gives the coarse field back bitwise */
+    fill(&c, smooth_u);
+    f.steps = 7; f.v[5] = 1;
+    CHECK(lce_fem_interpolate(&f, &c) == LCE_OK);
+    CHECK(f.steps == 0 && f.v[5] == 0);
+    CHECK(lce_fem_create(&g, &oc) == LCE_OK);
+    CHECK(lce_fem_interpolate(&g, &f) == LCE_OK);
+    for (a = 0; a < 3 * c.nnodes; a++) bad += g.u[a] != c.u[a];
+    CHECK_MSG(bad == 0, "coarse -> fine -> coarse: %ld components changed", bad);
+    for (a = 0; a < f.nnodes; a++) if (lce_fem_node_fixed(&f, a)) for (q = 0; q < 3; q++) bad += f.u[3 * a + q] != 0;
+    CHECK_MSG(bad == 0, "clamped nodes moved");
+    lce_fem_free(&g);
+    /* a field linear in z is carried exactly between any meshes */
+    {
+        lce_fem_mesh_options_t o1 = mesh(0.3, 0.2, 0.1, 5, 3, 4), o2 = mesh(0.3, 0.2, 0.1, 7, 5, 9);
+        lce_fem_t m1, m2;
+        CHECK(lce_fem_create(&m1, &o1) == LCE_OK && lce_fem_create(&m2, &o2) == LCE_OK);
+        fill(&m1, linz_u);
+        CHECK(lce_fem_interpolate(&m2, &m1) == LCE_OK);
+        e1 = err_to(&m2, linz_u, 1);
+        CHECK_MSG(e1 < 1e-16, "linear in z: error %.3g", e1);
+        lce_fem_free(&m1); lce_fem_free(&m2);
+    }
+    /* a smooth field: second order in the spacing of the source (onto a fixed fine mesh) */
+    {
+        lce_fem_mesh_options_t o3 = mesh(0.3, 0.2, 0.1, 48, 32, 25);
+        lce_fem_t t3, s1, s2;
+        lce_fem_mesh_options_t os1 = mesh(0.3, 0.2, 0.1, 12, 8, 7), os2 = mesh(0.3, 0.2, 0.1, 24, 16, 13);
+        CHECK(lce_fem_create(&t3, &o3) == LCE_OK && lce_fem_create(&s1, &os1) == LCE_OK && lce_fem_create(&s2, &os2) == LCE_OK);
+        fill(&s1, smooth_u); fill(&s2, smooth_u);
+        CHECK(lce_fem_interpolate(&t3, &s1) == LCE_OK); e1 = err_to(&t3, smooth_u, 1);
+        CHECK(lce_fem_interpolate(&t3, &s2) == LCE_OK); e2 = err_to(&t3, smooth_u, 1);
+        CHECK_MSG(e2 > 0 && e1 / e2 > 3.5 && e1 / e2 < 4.5, "interpolation error %.3g -> %.3g on halving h: ratio %.2f, want ~4", e1, e2, e1 / e2);
+        lce_fem_free(&t3); lce_fem_free(&s1); lce_fem_free(&s2);
+    }
+    /* another box: the field is carried in fractional coordinates, u_x stretched by Lx/Lx'
+       (same node counts: every node lands on a node) */
+    {
+        lce_fem_mesh_options_t o4 = mesh(0.33, 0.2, 0.1, 6, 4, 4);
+        lce_fem_t b4;
+        CHECK(lce_fem_create(&b4, &o4) == LCE_OK);
+        CHECK(lce_fem_interpolate(&b4, &c) == LCE_OK);
+        rel = err_to(&b4, smooth_u, 0.33 / 0.3);
+        CHECK_MSG(rel < 1e-15, "scaled box: error %.3g", rel);
+        lce_fem_free(&b4);
+    }
+    /* refused: another thickness, another clamping */
+    {
+        lce_fem_mesh_options_t o5 = mesh(0.3, 0.2, 0.11, 6, 4, 4), o6 = oc;
+        lce_fem_t b5, b6;
+        o6.clamp_top = 1;
+        CHECK(lce_fem_create(&b5, &o5) == LCE_OK && lce_fem_create(&b6, &o6) == LCE_OK);
+        CHECK(lce_fem_interpolate(&b5, &c) == LCE_ERR_ARGS);
+        CHECK(lce_fem_interpolate(&b6, &c) == LCE_ERR_ARGS);
+        lce_fem_free(&b5); lce_fem_free(&b6);
+    }
+    /* the mesh of a checkpoint, read back */
+    {
+        char dir[] = "/tmp/lce_test_interp_XXXXXX", path[256];
+        lce_fem_mesh_options_t o7 = mesh(0.3, 0.2, 0.1, 6, 4, 5);
+        lce_fem_t b7;
+        FILE *fp;
+        o7.split = LCE_FEM_SPLIT_KUHN; o7.vol_element = 0.25; o7.clamp_top = 1;
+        CHECK(mkdtemp(dir) != NULL);
+        CHECK(lce_fem_create(&b7, &o7) == LCE_OK);
+        snprintf(path, sizeof path, "%s/a.ckpt", dir);
+        CHECK(lce_fem_save(&b7, path, NULL, 0) == LCE_OK);
+        CHECK(lce_fem_checkpoint_mesh(path, &om) == LCE_OK);
+        for (k = 0; k < 3; k++) CHECK(om.n[k] == o7.n[k] && om.L[k] == o7.L[k]);
+        CHECK(om.split == LCE_FEM_SPLIT_KUHN && om.vol_element == 0.25 && om.clamp_top == 1 && om.volumetric == LCE_FEM_VOL_NODAL);
+        snprintf(path, sizeof path, "%s/b.ckpt", dir);
+        fp = fopen(path, "wb"); fputs("LCEFEMC2 short", fp); fclose(fp);
+        CHECK(lce_fem_checkpoint_mesh(path, &om) == LCE_ERR_FORMAT);
+        snprintf(path, sizeof path, "%s/missing.ckpt", dir);
+        CHECK(lce_fem_checkpoint_mesh(path, &om) == LCE_ERR_IO);
+        snprintf(path, sizeof path, "rm -rf '%s'", dir);
+        if (system(path) != 0) printf("could not remove %s\n", dir);
+        lce_fem_free(&b7);
+    }
+    lce_fem_free(&c); lce_fem_free(&f);
+}
+
 static void test_driver_resume(void)
 {
     static char a[16384], b[16384];
@@ -957,6 +1081,7 @@ int main(void)
     test_threads();
     test_energy();
     test_resume();
+    test_interpolate();
     test_driver_resume();
     test_crease();
     test_contact();
