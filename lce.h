@@ -31,10 +31,11 @@
                                          lce_tab_exact (re-minimised), lce_tab_material; 7.4
                                          lce_tab_build/merge; 7.5 lce_tab_save/load; 7.6 the smooth,
                                          variational evaluator lce_tab_smooth_fit/eval/material
-     8. Finite elements                  8.1 lce_fem_create; 8.2 lce_fem_forces; 8.3 lce_fem_relax
+     8. Finite elements                  8.1 lce_fem_create, lce_fem_interpolate (mesh
+                                         sequencing); 8.2 lce_fem_forces; 8.3 lce_fem_relax
                                          (damped dynamics, FIRE, static: lce_fem_minimize); 8.4
                                          lce_fem_height, lce_fem_pattern; 8.5 lce_fem_write_vtk,
-                                         lce_fem_save/load
+                                         lce_fem_save/load, lce_fem_checkpoint_mesh
      9. Linear stability                 lce_stab_base_state, lce_stab_moduli, lce_stab_relaxed_moduli,
                                          lce_stab_eval, lce_stab_impedance, lce_stab_sweep, lce_stab_find
     10. Output                           lce_svg_plot_write, lce_png_write_rgb, lce_png_write_map,

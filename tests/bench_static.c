@@ -244,5 +244,50 @@ int main(int argc, char **argv)
             lce_tab_free(tab);
         }
     }
+    if (strchr(which, 's')) {
+        /* mesh sequencing (lce_fem_interpolate) on (c) with beta = 0.02: the pattern grown on the
+           mesh of half the nodes per length (10 x 10 x 6, from F = I + noise), carried over and
+           finished on 20 x 20 x 11, against (c) directly from noise on 20 x 20 x 11. Costs in
+           evaluations of the fine mesh: a coarse evaluation counts its share of the tets. The two
+           routes start from different noise, so they may end in different local minima of the
+           patterned energy: |dE/E| says how far apart. */
+        lce_fem_mesh_options_t o = mesh(0.1, 0.1, 0.05, 20, 20, 11), oc = mesh(0.1, 0.1, 0.05, 10, 10, 6);
+        lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
+        lce_table_t *tab = NULL;
+        lce_fem_t fem, cf;
+        lce_rng_t rng;
+        char err[256];
+        long budget = getenv("BUDGET") ? atol(getenv("BUDGET")) : 400000;
+        if (lce_tab_load(&tab, "data/r2_ls2_a0.05.lcet", err, sizeof err) != LCE_OK) {
+            printf("(s) skipped: %s\n", err);
+        } else {
+            run_t ref, Rc, Rf, R;
+            double share;
+            lce_tab_material(&m, tab, 0);
+            m.bulk = 100; m.f = 1;
+            o.vol_element = oc.vol_element = 0.02;
+            lce_fem_create(&fem, &o);
+            lce_fem_create(&cf, &oc);
+            share = (double)cf.ntets / (double)fem.ntets;
+            lce_rng_seed(&rng, 4);
+            lce_fem_perturb(&fem, 0.01 * fem.h[2], &rng);
+            ref = solve(&fem, &m, 0, 1e-6, budget);
+            row("(s) direct 20x20x11", 0, ref, NULL);
+            lce_rng_seed(&rng, 4);
+            lce_fem_perturb(&cf, 0.01 * cf.h[2], &rng);
+            Rc = solve(&cf, &m, 0, 1e-6, budget);
+            row("(s) coarse 10x10x6", 0, Rc, NULL);
+            lce_fem_interpolate(&fem, &cf);
+            Rf = solve(&fem, &m, 0, 1e-6, budget);
+            row("(s) then 20x20x11", 0, Rf, NULL);
+            R = Rf;
+            R.evals = (long)floor(Rf.evals + share * Rc.evals + 0.5);
+            R.sec = Rf.sec + Rc.sec;
+            R.r = Rc.r != LCE_OK ? Rc.r : Rf.r;
+            row("(s) sequenced, fine-equiv.", 0, R, &ref);
+            lce_fem_free(&fem); lce_fem_free(&cf);
+            lce_tab_free(tab);
+        }
+    }
     return 0;
 }
