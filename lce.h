@@ -1,4 +1,4 @@
-/* lce.h - v0.7.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.8.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -98,6 +98,8 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.8.0  Mesh sequencing: lce_fem_interpolate (a state carried to another mesh of the slab),
+            lce_fem_checkpoint_mesh.
      0.7.0  The smooth law's fit samples the soft valley (extra_soft) and no longer depends on a
             fit beside the table; data/r2_ls2_a0.05.lces refitted.
      0.6.0  The tangent preconditioner on the y-Fourier modes (tangent_modes; complex band
@@ -131,9 +133,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 7
+#define LCE_VERSION_MINOR 8
 #define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.7.0"
+#define LCE_VERSION_STRING "0.8.0"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -9793,7 +9795,9 @@ LCEDEF lce_result lce_fem_checkpoint_mesh(const char *path, lce_fem_mesh_options
     ok = fread(mg, 1, 8, fp) == 8 && memcmp(mg, LCE__FEM_MAGIC, 8) == 0 && lce__le_read(fp, hdr, 4, 6, &h) &&
          lce__le_read(fp, L, 8, 3, &h) && lce__le_read(fp, Fb, 8, 9, &h) && lce__le_read(fp, sd, 8, 6, &h);
     fclose(fp);
-    if (!ok || hdr[0] < 1 || hdr[1] < 1 || hdr[2] < 2 || (hdr[3] != 0 && hdr[3] != 1)) return LCE_ERR_FORMAT;
+    if (!ok || hdr[0] < 1 || hdr[1] < 1 || hdr[2] < 2 || (hdr[3] != 0 && hdr[3] != 1) || hdr[4] < 0 || (hdr[4] & 15) > 1 ||
+        (hdr[4] >> 4) > 1 || !(sd[5] >= 0 && sd[5] <= 1))
+        return LCE_ERR_FORMAT;
     for (a = 0; a < 3; a++) if (!(L[a] > 0 && L[a] < 1e300)) return LCE_ERR_FORMAT;
     *o = lce_fem_mesh_options_default();
     for (a = 0; a < 3; a++) { o->n[a] = hdr[a]; o->L[a] = L[a]; }
