@@ -897,7 +897,7 @@ static double smooth_u(const double X[3], const double L[3], int q)
     const double z = 1 + X[2] / L[2], c = 2 * LCE__PI * X[0] / L[0], d = 2 * LCE__PI * X[1] / L[1];
     return 1e-3 * (q + 1) * z * (1 + z) * (sin(c + 0.3 * q) * cos(d) + 0.5 * cos(2 * c - d));
 }
-static double linz_u(const double X[3], const double L[3], int q) { return 1e-2 * (q + 1) * (1 + X[2] / L[2]); (void)L; }
+static double linz_u(const double X[3], const double L[3], int q) { return 1e-2 * (q + 1) * (1 + X[2] / L[2]); }
 static double err_to(lce_fem_t *fine, double (*fn)(const double X[3], const double L[3], int q), double scale_x)
 {
     double e = 0;
