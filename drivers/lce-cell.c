@@ -384,6 +384,7 @@ typedef struct cell_summary {
     int nstage;
     int mode_m[2][2];                    /* wave vectors (mx, my) */
     double mode_angle[2];                /* their angles to n0 [deg] (-1 if not given) */
+    double mode_power[2];                /* their powers (-1 if not given) */
     int nmode;
     double wall;                         /* wall time of the run [s] (-1 if not given) */
     /* stage lines: param, amp, E/V (for the onset) */
@@ -392,6 +393,19 @@ typedef struct cell_summary {
 } cell_summary;
 
 static void cell_summary_free(cell_summary *S) { free(S->sp); free(S->sa); free(S->se); memset(S, 0, sizeof *S); }
+
+/* the run's pattern from its two strongest waves: 1 a cross-hatch (a second wave, not a harmonic
+   of the first, with more than 0.3 of its power: scripts/cells_table.sh's test), 0 a stripe, -1
+   unknown (no powers in the summary) */
+static int cell_shape(const cell_summary *S)
+{
+    int a = S->mode_m[0][0], b = S->mode_m[0][1], c, d;
+    if (S->nmode < 1 || !(S->mode_power[0] > 0)) return -1;
+    if (S->nmode < 2 || !(S->mode_power[1] >= 0)) return 0;
+    c = S->mode_m[1][0]; d = S->mode_m[1][1];
+    if ((long)a * d == (long)b * c) return 0; /* parallel: a harmonic of the stripe */
+    return S->mode_power[1] > 0.3 * S->mode_power[0];
+}
 
 /* read <out>_summary.txt: 0 ok, -1 absent, CELL_EINPUT malformed (message printed) */
 static int cell_summary_read(cell_summary *S, const char *path)
@@ -430,9 +444,10 @@ static int cell_summary_read(cell_summary *S, const char *path)
             if (sscanf(v + 12, "%d, %d)", &S->mode_m[S->nmode][0], &S->mode_m[S->nmode][1]) != 2) {
                 fprintf(stderr, "lce-cell: %s:%d: malformed wave vector line\n", path, line); rc = CELL_EINPUT;
             } else {
-                char *an = strstr(v, "angle to n0 ");
-                S->mode_angle[S->nmode] = -1;
+                char *an = strstr(v, "angle to n0 "), *pw = strstr(v, "power ");
+                S->mode_angle[S->nmode] = S->mode_power[S->nmode] = -1;
                 if (an && sscanf(an + 12, "%lf", &S->mode_angle[S->nmode]) != 1) S->mode_angle[S->nmode] = -1;
+                if (pw && sscanf(pw + 6, "%lf", &S->mode_power[S->nmode]) != 1) S->mode_power[S->nmode] = -1;
                 S->nmode++;
             }
         } else if (!strncmp(s, "stage ", 6)) {
@@ -620,6 +635,7 @@ typedef struct cell_window {
     int done;                  /* all nine finished */
     double E[9], amp[9], wall[9];
     int conv[9];
+    int shape[9];              /* cell_shape of each run */
     double c[6];               /* fit, when done */
     int decision;              /* 0 inside, 1 move, -1 stuck, 2 incomplete */
     double us, vs;
@@ -782,6 +798,7 @@ static int cell_state_build(cell_state *S)
                 S->stepjobs[S->nstep++] = J;
                 if (st == 0) { S->ntodo++; missing++; W->E[k] = HUGE_VAL; continue; }
                 W->E[k] = sm.epv; W->amp[k] = sm.have_amp ? sm.amp : -1; W->conv[k] = sm.converged; W->wall[k] = sm.wall;
+                W->shape[k] = cell_shape(&sm);
                 cell_summary_free(&sm);
             }
         if (missing) return CELL_OK;
@@ -983,18 +1000,26 @@ static int cell_write_landscape(const cell_state *S)
         }
         {
             double r2 = 0, sp = 0, mn = W->E[0], mx = W->E[0];
-            int nc = 0;
+            int nc = 0, ncr, nst;
             for (k = 0; k < 9; k++) {
                 double e = W->E[k] - cell_quad_eval(W->c, k % 3 - 1, k / 3 - 1);
                 r2 += e * e; nc += !W->conv[k];
                 mn = W->E[k] < mn ? W->E[k] : mn; mx = W->E[k] > mx ? W->E[k] : mx;
             }
             sp = mx - mn;
+            for (k = 0, ncr = nst = 0; k < 9; k++) { ncr += W->shape[k] == 1; nst += W->shape[k] == 0; }
             cell_bprintf(&b, "# window %d fit c = %.10e %.10e %.10e %.10e %.10e %.10e; rms residual %.3e (spread of E %.3e); "
-                             "%d of 9 runs not converged; %s\n", w, W->c[0], W->c[1], W->c[2], W->c[3], W->c[4], W->c[5],
+                             "%d of 9 runs not converged; %s", w, W->c[0], W->c[1], W->c[2], W->c[3], W->c[4], W->c[5],
                          sqrt(r2 / 9), sp, nc, W->decision == 0 ? "minimum inside" : "minimum outside: moved");
+            if (ncr && nst) cell_bprintf(&b, "; mixes %d cross-hatch and %d stripe cells: the fit joins two branches", ncr, nst);
+            cell_bprintf(&b, "\n");
             if (nc && !S->P->quiet && w == last_done(S))
                 fprintf(stderr, "lce-cell: note: window %d: %d of 9 runs did not converge (their summaries say not-converged)\n", w, nc);
+            /* a quadratic fitted across a change of pattern has its minimum at the branches'
+               boundary as readily as at an optimum of either (Table S1 #4 on t/15) */
+            if (ncr && nst && w == last_done(S))
+                fprintf(stderr, "lce-cell: warning: window %d mixes %d cross-hatch and %d stripe cells: the quadratic joins two branches, "
+                                "so its minimum may be their boundary, not an optimum (each run's summary has its wave vectors)\n", w, ncr, nst);
         }
     }
     if (S->converged)

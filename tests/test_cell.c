@@ -10,7 +10,8 @@
 static char g_dir[512];
 
 /* paraboloid of the fake runner, in units of t: E = 1 + 3 dx^2 + dx dy + 2 dy^2,
-   dx = Lx/t - 1.85, dy = Ly/t - 3.07. Onset scenes (ramp = f) get stage lines with
+   dx = Lx/t - 1.85, dy = Ly/t - 3.07; a cross-hatch (two waves of nearly equal power) for
+   Lx/t <= 1.55, a stripe (a wave and its harmonic) above. Onset scenes (ramp = f) get stage lines with
    amplitude/t = sqrt(f - 0.96) above f = 0.96, the same on heating (no hysteresis). */
 static const char *fake_sh =
     "#!/bin/sh\n"
@@ -24,6 +25,8 @@ static const char *fake_sh =
     "  E=1+3*dx*dx+1*dx*dy+2*dy*dy;\n"
     "  printf \"scene: fake\\nmesh: %s x %s x %s, %s x %s x %s nodes, 0 tets, top free\\n\", val[\"Lx\"], val[\"Ly\"], val[\"Lz\"], val[\"nx\"], val[\"ny\"], val[\"nz\"];\n"
     "  printf \"amplitude/thickness: 0.25\\nenergy per reference volume: %.15e\\nstages: 1, steps: 1, wall time: 0.0 s\\n\", E;\n"
+    "  if (x > 1.55) printf \"wave vector 1: (mx, my) = (1, 1)  angle to n0 30 deg  power 1e-05\\nwave vector 2: (mx, my) = (2, 2)  angle to n0 30 deg  power 1e-07\\n\";\n"
+    "  else printf \"wave vector 1: (mx, my) = (1, 1)  angle to n0 30 deg  power 1e-05\\nwave vector 2: (mx, my) = (-1, 1)  angle to n0 30 deg  power 9e-06\\n\";\n"
     "  if (val[\"ramp\"] == \"f\") { n = int((1 - val[\"ramp_from\"]) / val[\"ramp_step\"] + 0.5); q = 0;\n"
     "    for (i = 0; i <= 2 * n; i++) { j = i <= n ? i : 2 * n - i; f = 1 - (n - j) * val[\"ramp_step\"];\n"
     "      a = f > 0.96 ? sqrt(f - 0.96) : 0;\n"
@@ -216,6 +219,13 @@ static void test_search(void)
     CHECK_MSG(rows && strstr(rows, row), "%s", rows ? rows : "(no rows)");
     free(rows);
     CHECK(count_lines("o/c_landscape.csv") == 2 + 3 * 10 + 1);
+    {   /* window 0 (Lx = 1.4 .. 1.6 t) spans the fake's change of pattern at 1.55 t; the others not */
+        char *ls = cell_read_text(path_in("o/c_landscape.csv"), NULL), *w0 = ls ? strstr(ls, "# window 0 fit") : NULL;
+        char *w1 = ls ? strstr(ls, "# window 1 fit") : NULL, *e0 = w0 ? strchr(w0, '\n') : NULL;
+        CHECK_MSG(w0 && e0 && strstr(w0, "mixes 6 cross-hatch and 3 stripe cells") && strstr(w0, "mixes") < e0, "%s", ls ? ls : "(none)");
+        CHECK_MSG(w1 && !strstr(w1, "mixes"), "%s", ls ? ls : "(none)");
+        free(ls);
+    }
     CHECK(cell_exists(path_in("o/c_landscape.svg")));
     /* resume: nothing reruns; a deleted summary reruns exactly that job */
     rc = run_cell("--run", "-q", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base, (char *)NULL);
