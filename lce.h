@@ -9731,10 +9731,18 @@ LCEDEF lce_result lce_fem_save(const lce_fem_t *fem, const char *path, const dou
     return lce__file_commit(&out);
 }
 
+/* the fixed head of a checkpoint (magic, sizes, L, Fbar, solver scalars), hashed into *h: 1 if
+   read, 0 if short or not a checkpoint (shared by lce_fem_load and lce_fem_checkpoint_mesh) */
+static int lce__fem_ckpt_head(FILE *fp, int32_t hdr[6], double L[3], double Fb[9], double sd[6], uint64_t *h)
+{
+    char mg[8];
+    return fread(mg, 1, 8, fp) == 8 && memcmp(mg, LCE__FEM_MAGIC, 8) == 0 && lce__le_read(fp, hdr, 4, 6, h) &&
+           lce__le_read(fp, L, 8, 3, h) && lce__le_read(fp, Fb, 8, 9, h) && lce__le_read(fp, sd, 8, 6, h);
+}
+
 LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, int maxextra, int *nextra)
 {
     FILE *fp;
-    char mg[8];
     uint64_t h = LCE_FNV1A_INIT, hf;
     int32_t hdr[6];
     double L[3], Fb[9], sd[6], *ex = NULL, *u = NULL, *v = NULL, *sbuf = NULL, ns = 0;
@@ -9743,13 +9751,10 @@ LCEDEF lce_result lce_fem_load(lce_fem_t *fem, const char *path, double *extra, 
     int a;
     fp = fopen(path, "rb");
     if (!fp) return LCE_ERR_IO;
-    if (fread(mg, 1, 8, fp) != 8 || memcmp(mg, LCE__FEM_MAGIC, 8) != 0) goto done;
-    if (!lce__le_read(fp, hdr, 4, 6, &h)) goto done;
+    if (!lce__fem_ckpt_head(fp, hdr, L, Fb, sd, &h)) goto done;
     if (hdr[0] != fem->nx || hdr[1] != fem->ny || hdr[2] != fem->nz || hdr[3] != fem->clamp_top ||
         hdr[4] != (fem->split | (fem->volumetric << 4)) || hdr[5] < 0 || hdr[5] > 100000000) goto done;
-    if (!lce__le_read(fp, L, 8, 3, &h)) goto done;
     for (a = 0; a < 3; a++) if (fabs(L[a] - fem->L[a]) > 1e-12 * fem->L[a]) goto done;
-    if (!lce__le_read(fp, Fb, 8, 9, &h) || !lce__le_read(fp, sd, 8, 6, &h)) goto done;
     if (sd[5] != fem->vol_element) goto done; /* another volumetric discretisation */
     ex = (double *)LCE_MALLOC((hdr[5] + 1) * sizeof(double));
     u = (double *)LCE_MALLOC(n3 * sizeof(double));
@@ -9786,14 +9791,12 @@ done:
 LCEDEF lce_result lce_fem_checkpoint_mesh(const char *path, lce_fem_mesh_options_t *o)
 {
     FILE *fp = fopen(path, "rb");
-    char mg[8];
     uint64_t h = LCE_FNV1A_INIT;
     int32_t hdr[6];
     double L[3], Fb[9], sd[6];
     int ok, a;
     if (!fp) return LCE_ERR_IO;
-    ok = fread(mg, 1, 8, fp) == 8 && memcmp(mg, LCE__FEM_MAGIC, 8) == 0 && lce__le_read(fp, hdr, 4, 6, &h) &&
-         lce__le_read(fp, L, 8, 3, &h) && lce__le_read(fp, Fb, 8, 9, &h) && lce__le_read(fp, sd, 8, 6, &h);
+    ok = lce__fem_ckpt_head(fp, hdr, L, Fb, sd, &h);
     fclose(fp);
     if (!ok || hdr[0] < 1 || hdr[1] < 1 || hdr[2] < 2 || (hdr[3] != 0 && hdr[3] != 1) || hdr[4] < 0 || (hdr[4] & 15) > 1 ||
         (hdr[4] >> 4) > 1 || !(sd[5] >= 0 && sd[5] <= 1))

@@ -726,34 +726,35 @@ static int cell_job_prepare(const cell_state *S, const cell_job *J, const char *
     cell_summary cs;
     char cwhat[200], start[CELL_PATH + 8], last[40];
     const char *ex[2 * 10];
+    const int seq = P->coarse > 0;
     int n = 0, st, rc;
-    if (!(P->coarse > 0)) {
-        if ((rc = cell_job_write(S, J, what, NULL, 0))) return -rc;
-        st = cell_job_status(J, sm);
+    if (seq) {
+        C = *J;
+        C.nx = (int)floor(J->nx * P->coarse + 0.5); if (C.nx < 2) C.nx = 2;
+        C.ny = (int)floor(J->ny * P->coarse + 0.5); if (C.ny < 2) C.ny = 2;
+        C.nz = (int)floor((J->nz - 1) * P->coarse + 0.5) + 1; if (C.nz < 2) C.nz = 2;
+        snprintf(C.out, sizeof C.out, "%.900s_coarse", J->out);
+        snprintf(C.scene, sizeof C.scene, "%.999s.scene", C.out);
+        snprintf(C.summary, sizeof C.summary, "%.999s_summary.txt", C.out);
+        snprintf(cwhat, sizeof cwhat, "coarse run (nodes x %.3g) of %.150s", P->coarse, what);
+        if ((rc = cell_job_write(S, &C, cwhat, NULL, 0))) return -rc;
+        snprintf(start, sizeof start, "%s.ckpt", C.out);
+        ex[n++] = "start"; ex[n++] = start;
+        ex[n++] = "noise"; ex[n++] = "0";
+        if (b->ramp != RAMP_NONE) {
+            static const char *drop[] = {"ramp", "ramp_from", "ramp_to", "ramp_step", "unload", "unload_to", "noise_each_stage", NULL};
+            int d;
+            for (d = 0; drop[d]; d++) { ex[n++] = drop[d]; ex[n++] = NULL; }
+            snprintf(last, sizeof last, "%.17g", b->unload ? b->unload_to : b->ramp_to);
+            ex[n++] = b->ramp == RAMP_F ? "f" : "lambda_s"; ex[n++] = last;
+        }
+    }
+    if ((rc = cell_job_write(S, J, what, n ? ex : NULL, n / 2))) return -rc;
+    st = cell_job_status(J, sm);
+    if (!seq) {
         if (st == 0) *run = *J;
         return st;
     }
-    C = *J;
-    C.nx = (int)floor(J->nx * P->coarse + 0.5); if (C.nx < 2) C.nx = 2;
-    C.ny = (int)floor(J->ny * P->coarse + 0.5); if (C.ny < 2) C.ny = 2;
-    C.nz = (int)floor((J->nz - 1) * P->coarse + 0.5) + 1; if (C.nz < 2) C.nz = 2;
-    snprintf(C.out, sizeof C.out, "%.900s_coarse", J->out);
-    snprintf(C.scene, sizeof C.scene, "%.999s.scene", C.out);
-    snprintf(C.summary, sizeof C.summary, "%.999s_summary.txt", C.out);
-    snprintf(cwhat, sizeof cwhat, "coarse run (nodes x %.3g) of %.150s", P->coarse, what);
-    if ((rc = cell_job_write(S, &C, cwhat, NULL, 0))) return -rc;
-    snprintf(start, sizeof start, "%s.ckpt", C.out);
-    ex[n++] = "start"; ex[n++] = start;
-    ex[n++] = "noise"; ex[n++] = "0";
-    if (b->ramp != RAMP_NONE) {
-        static const char *drop[] = {"ramp", "ramp_from", "ramp_to", "ramp_step", "unload", "unload_to", "noise_each_stage", NULL};
-        int d;
-        for (d = 0; drop[d]; d++) { ex[n++] = drop[d]; ex[n++] = NULL; }
-        snprintf(last, sizeof last, "%.17g", b->unload ? b->unload_to : b->ramp_to);
-        ex[n++] = b->ramp == RAMP_F ? "f" : "lambda_s"; ex[n++] = last;
-    }
-    if ((rc = cell_job_write(S, J, what, ex, n / 2))) return -rc;
-    st = cell_job_status(J, sm);
     if (st != 0) {
         if (st == 1 && sm->wall >= 0 && cell_job_status(&C, &cs) == 1) { if (cs.wall >= 0) sm->wall += cs.wall; cell_summary_free(&cs); }
         return st;
