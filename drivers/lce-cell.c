@@ -840,10 +840,28 @@ static int cell_state_build(cell_state *S)
     return CELL_EFAIL;
 }
 
-/* the optimum cell(s): m = 1 (--fine), 2 (--fine2) */
-static void cell_opt_job(cell_job *J, const cell_state *S, int m)
+/* the optimum cell(s): m = 1 (--fine), 2 (--fine2). With --step-nodes and a refinement of 1 the
+   optimum, rounded to whole base spacings, may be a cell of a window already run: the same box,
+   mesh and protocol, so the same run (bitwise); that cell is taken instead of running it again
+   (*what then names it). Returns 1 when a window cell is taken, else 0. */
+static int cell_opt_job(cell_job *J, const cell_state *S, int m, char *what, size_t nwhat)
 {
-    cell_job_make(J, S, m == 1 ? "opt1" : "opt2", S->a1s, S->a2s, m == 1 ? S->P->fine : S->P->fine2);
+    const double refine = m == 1 ? S->P->fine : S->P->fine2;
+    int w, k, hit = 0;
+    cell_job_make(J, S, m == 1 ? "opt1" : "opt2", S->a1s, S->a2s, refine);
+    if (!(S->P->step_nodes > 0 && refine == 1)) return 0;
+    for (w = 0; w < S->nwin; w++)
+        for (k = 0; k < 9; k++) {
+            const int p = S->win[w].pc + k % 3 - 1, q = S->win[w].qc + k / 3 - 1;
+            char name[64];
+            cell_job W;
+            cell_cell_name(name, sizeof name, p, q);
+            cell_job_make(&W, S, name, S->a1 + p * S->dx, S->a2 + q * S->dy, 1.0);
+            if (W.nx != J->nx || W.ny != J->ny || W.nz != J->nz) continue;
+            *J = W; hit = 1; /* the last window holding it wrote its scene last: the same text */
+            snprintf(what, nwhat, "window %d, calibrated cell (%+d, %+d): Lx/t = %.4f, Ly/t = %.4f", w, p, q, W.Lx / S->B->t, W.Ly / S->B->t);
+        }
+    return hit;
 }
 
 /* ---- running jobs --------------------------------------------------------------------------- */
@@ -1181,14 +1199,18 @@ static int cell_search(cell_state *S)
         S->ntodo = 0;
         for (k = 0; k < nm; k++) {
             char what[200];
-            int st;
-            cell_opt_job(&opt[k], S, k + 1);
+            int st, reused;
             snprintf(what, sizeof what, "optimum cell a1/t = %.6f, a2/t = %.6f, spacing / %.3g", S->a1s / S->B->t, S->a2s / S->B->t,
                      k ? P->fine2 : P->fine);
+            reused = cell_opt_job(&opt[k], S, k + 1, what, sizeof what);
+            if (reused && !P->quiet && !S->opt_printed)
+                fprintf(stderr, "lce-cell: optimum cell %d (%dx%dx%d nodes) is a window's cell (%s): its run is taken, not repeated\n", k + 1,
+                        opt[k].nx, opt[k].ny, opt[k].nz, opt[k].out);
             st = cell_job_prepare(S, &opt[k], what, &sm[k], &S->todo[S->ntodo]);
             if (st < 0) { for (st = 0; st < k && st < nfin; st++) cell_summary_free(&sm[st]); return -st; }
             if (st == 0) S->ntodo++;
             else nfin++;
+            if (st == 1 && reused) sm[k].wall = 0; /* no time of its own: the window's cost has it */
         }
         if ((rc = cell_write_joblists(S, S->todo, S->ntodo))) return rc;
         if ((rc = cell_write_landscape(S))) return rc;

@@ -112,9 +112,16 @@ typedef struct run {
     int interpolated[3];   /* start = a checkpoint of another mesh: its nodes (else 0) */
 } run;
 
+/* the stage parameter: the ramped one, or without a ramp f when the scene gives it (a mixture's
+   or a relaxed cell's f), else lambda_s */
+static int param_is_f(const run *R)
+{
+    return R->sc.ramp == RAMP_F || (R->sc.ramp == RAMP_NONE && given(&R->sc, "f"));
+}
+
 static const char *param_name(const run *R)
 {
-    return R->sc.ramp == RAMP_F ? "f" : "lambda_s";
+    return param_is_f(R) ? "f" : "lambda_s";
 }
 
 static void set_param(run *R, double v)
@@ -324,7 +331,7 @@ static int write_outputs(run *R)
             for (j = 0; j < ny; j++)
                 for (i = 0; i < nx; i++) img[i + (long)nx * j] = hbuf[i + (long)nx * j] / t;
             snprintf(title, sizeof title, "top-surface height, law %s, %s = %.4g", lce_law_name(R->mat.law),
-                     param_name(R), R->nrec > 0 ? R->rec[R->nrec - 1].param : (R->sc.ramp == RAMP_F ? R->sc.f : R->sc.lambda_s));
+                     param_name(R), R->nrec > 0 ? R->rec[R->nrec - 1].param : (param_is_f(R) ? R->sc.f : R->sc.lambda_s));
             mp.v = img; mp.nx = nx; mp.ny = ny;
             mp.x0 = 0; mp.x1 = R->fem.L[0] / t; mp.y0 = 0; mp.y1 = R->fem.L[1] / t;
             mp.title = title; mp.xlabel = "x / t"; mp.ylabel = "y / t"; mp.vlabel = "height / t";
@@ -486,7 +493,7 @@ static int make_stages(run *R)
         R->nstages = R->nload = 1;
         R->params = (double *)malloc(sizeof(double));
         if (!R->params) return -1;
-        R->params[0] = R->mat.lambda_s;
+        R->params[0] = param_is_f(R) ? R->mat.f : R->mat.lambda_s;
     } else {
         double fr = s->ramp_from, to = s->ramp_to, st = s->ramp_step;
         long nl = stage_count(fr, to, st), nu = s->unload ? stage_count(to, s->unload_to, st) : 0;

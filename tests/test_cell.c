@@ -317,6 +317,34 @@ static void test_step_nodes(void)
     CHECK(run_cell("--plan", "-q", "--step-nodes", "65", "-a", "0.075", "-b", "0.156", "--prefix", prefix, base, (char *)NULL) == 2);
 }
 
+/* --step-nodes with --fine 1: the optimum rounded to whole spacings is a window's cell (10 x 16
+   spacings, 1.875 t x 3 t); its run is taken, not repeated */
+static void test_opt_reuse(void)
+{
+    char fem[700], base[700], prefix[700];
+    char *rows, *runs;
+    int rc;
+    snprintf(fem, sizeof fem, "%s", path_in("fake.sh"));
+    snprintf(base, sizeof base, "%s", path_in("base.scene"));
+    snprintf(prefix, sizeof prefix, "%s/r/c", g_dir);
+    rc = run_cell("--run", "-q", "--step-nodes", "1", "--fine", "1", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base,
+                  (char *)NULL);
+    CHECK(rc == 0);
+    runs = cell_read_text(path_in("r/runs.log"), NULL);
+    CHECK_MSG(runs && !strstr(runs, "opt1") && strstr(runs, "c_x+2_y-1.scene\n"), "%s", runs ? runs : "(none)");
+    free(runs);
+    rows = cell_read_text(path_in("r/c_cells_row.csv"), NULL);
+    CHECK_MSG(rows && strstr(rows, "1.5,0.05,1.875000,3.000000,0.250000,1.009925000000e+00,10x16x5"), "%s", rows ? rows : "(no rows)");
+    free(rows);
+    /* --fine 1.5 refines the optimum: its own run */
+    rc = run_cell("--run", "-q", "--step-nodes", "1", "--fine", "1.5", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base,
+                  (char *)NULL);
+    CHECK(rc == 0);
+    runs = cell_read_text(path_in("r/runs.log"), NULL);
+    CHECK_MSG(runs && strstr(runs, "c_opt1.scene\n"), "%s", runs ? runs : "(none)");
+    free(runs);
+}
+
 /* --plot-cells: two SVGs from a cells CSV (rows in any order), bad input refused */
 static void test_plot_cells(void)
 {
@@ -434,6 +462,7 @@ int main(void)
     test_search();
     test_step_nodes();
     test_coarse();
+    test_opt_reuse();
     test_errors();
     test_plot_cells();
     if (!th_fail) { snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir); if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", g_dir); }

@@ -315,6 +315,12 @@ int main(void)
         drv_put("seqf.scene", text, -1);
         expect(0, "seqc.ckpt (10 x 1 x 8 nodes on 0.1 x 0.01 x 0.1) interpolated onto 20 x 1 x 15", "$B/lce-fem seqf.scene");
         CHECK(drv_has("seqf.log", "# start: seqc.ckpt (10 x 1 x 8 nodes) interpolated onto this mesh"));
+        /* a stage without a ramp is labelled by f when the scene gives f, else by lambda_s */
+        CHECK(drv_has("seqf.log", "stage 1 lambda_s=1.800000 "));
+        drv_put("mixf.scene", "Lx = 0.1\nLy = 0.01\nLz = 0.1\nnx = 6\nny = 1\nnz = 5\nlaw = ideal\nlambda_s = 1.5\nf = 0.5\n"
+                              "noise = 0\nftol = 1e-2\nheight = 0\nsvg = 0\nprogress = 0\nout = mixf\n", -1);
+        expect(0, NULL, "$B/lce-fem mixf.scene");
+        CHECK(drv_has("mixf.log", "stage 1 f=0.500000 "));
         snprintf(text, sizeof text, "%s%sout = seqd\n", fine, flat);
         drv_put("seqd.scene", text, -1);
         expect(0, NULL, "$B/lce-fem seqd.scene");
