@@ -321,6 +321,10 @@ int main(void)
                               "noise = 0\nftol = 1e-2\nheight = 0\nsvg = 0\nprogress = 0\nout = mixf\n", -1);
         expect(0, NULL, "$B/lce-fem mixf.scene");
         CHECK(drv_has("mixf.log", "stage 1 f=0.500000 "));
+        /* scripts/cell_meshes.sh: the same cell on a finer mesh from its state; whole spacings only */
+        expect(0, NULL, "LCE_FEM=$B/lce-fem sh $B/../scripts/cell_meshes.sh seqc.scene cm 20 > cm.txt");
+        CHECK(drv_has("cm.txt", "mesh t/20 20x2x21: stage 1 lambda_s=1.800000 ") && drv_has("cm/t20.scene", "\nstart = seqc.ckpt\n"));
+        expect(1, "Ly/h = 0.01/(0.1/15) is not a whole number", "LCE_FEM=$B/lce-fem sh $B/../scripts/cell_meshes.sh seqc.scene cm 15");
         snprintf(text, sizeof text, "%s%sout = seqd\n", fine, flat);
         drv_put("seqd.scene", text, -1);
         expect(0, NULL, "$B/lce-fem seqd.scene");
