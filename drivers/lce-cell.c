@@ -712,6 +712,12 @@ static int cell_job_status(const cell_job *J, cell_summary *sm)
 
 static void cell_cell_name(char *b, size_t n, int p, int q) { snprintf(b, n, "x%+d_y%+d", p, q); }
 
+/* the description in a window cell's scene (the optimum that rounds onto the cell writes the same) */
+static void cell_window_what(char *b, size_t n, const cell_state *S, int w, int p, int q, const cell_job *J)
+{
+    snprintf(b, n, "window %d, calibrated cell (%+d, %+d): Lx/t = %.4f, Ly/t = %.4f", w, p, q, J->Lx / S->B->t, J->Ly / S->B->t);
+}
+
 /* Write job J's scene (what: its description) and report its state: 1 done (summary in *sm; its
    wall time includes the coarse run's), 0 missing (*run: the job to run next), or a negative
    error code. With --coarse F, J is run in two jobs (mesh sequencing, lce_fem_interpolate): <out>_coarse on
@@ -792,8 +798,7 @@ static int cell_state_build(cell_state *S)
                     fprintf(stderr, "lce-cell: window %d reaches Lx = %g, Ly = %g <= 0: the estimate or the landscape is off\n", w, J.Lx, J.Ly);
                     return CELL_EFAIL;
                 }
-                snprintf(what, sizeof what, "window %d, calibrated cell (%+d, %+d): Lx/t = %.4f, Ly/t = %.4f",
-                         w, pc + i, qc + j, J.Lx / S->B->t, J.Ly / S->B->t);
+                cell_window_what(what, sizeof what, S, w, pc + i, qc + j, &J);
                 st = cell_job_prepare(S, &J, what, &sm, &S->todo[S->ntodo]);
                 if (st < 0) return -st;
                 S->stepjobs[S->nstep++] = J;
@@ -859,7 +864,7 @@ static int cell_opt_job(cell_job *J, const cell_state *S, int m, char *what, siz
             cell_job_make(&W, S, name, S->a1 + p * S->dx, S->a2 + q * S->dy, 1.0);
             if (W.nx != J->nx || W.ny != J->ny || W.nz != J->nz) continue;
             *J = W; hit = 1; /* the last window holding it wrote its scene last: the same text */
-            snprintf(what, nwhat, "window %d, calibrated cell (%+d, %+d): Lx/t = %.4f, Ly/t = %.4f", w, p, q, W.Lx / S->B->t, W.Ly / S->B->t);
+            cell_window_what(what, nwhat, S, w, p, q, &W);
         }
     return hit;
 }

@@ -25,12 +25,15 @@ case ${ramp:-none} in
     f|lambda_s) last=$(val ramp_to); [ "$(val unload)" != 1 ] || last=$(val unload_to) ;;
     *) echo "cell_meshes.sh: $cell: ramp = $ramp: not f, lambda_s or none" >&2; exit 1 ;;
 esac
+# spacings NAME L D: L / (t/D) as a whole number (>= 2), else an error naming NAME
+spacings() {
+    awk -v l="$2" -v t="$lz" -v d="$3" 'BEGIN { n = l / t * d; r = int(n + 0.5); if (r < 2 || (n - r) > 1e-6 || (r - n) > 1e-6) exit 1; print r }' ||
+        { echo "cell_meshes.sh: $1/h = $2/($lz/$3) is not a whole number" >&2; return 1; }
+}
 mkdir -p "$dir"
 for d in "$@"; do
-    nx=$(awk -v l="$lx" -v t="$lz" -v d="$d" 'BEGIN { n = l / t * d; r = int(n + 0.5); if (r < 2 || (n - r) > 1e-6 || (r - n) > 1e-6) exit 1; print r }') ||
-        { echo "cell_meshes.sh: Lx/h = $lx/($lz/$d) is not a whole number" >&2; exit 1; }
-    ny=$(awk -v l="$ly" -v t="$lz" -v d="$d" 'BEGIN { n = l / t * d; r = int(n + 0.5); if (r < 2 || (n - r) > 1e-6 || (r - n) > 1e-6) exit 1; print r }') ||
-        { echo "cell_meshes.sh: Ly/h = $ly/($lz/$d) is not a whole number" >&2; exit 1; }
+    nx=$(spacings Lx "$lx" "$d") || exit 1
+    ny=$(spacings Ly "$ly" "$d") || exit 1
     nz=$((d + 1)); s=$dir/t$d.scene; o=$dir/t$d
     grep -v -e '^nx *=' -e '^ny *=' -e '^nz *=' -e '^out *=' -e '^start *=' -e '^noise' -e '^ramp' -e '^unload' \
         ${last:+-e "^$ramp *="} "$cell" > "$s"
