@@ -33,7 +33,8 @@
                                          variational evaluator lce_tab_smooth_fit/eval/material
      8. Finite elements                  8.1 lce_fem_create, lce_fem_interpolate (mesh
                                          sequencing); 8.2 lce_fem_forces; 8.3 lce_fem_relax
-                                         (damped dynamics, FIRE, static: lce_fem_minimize); 8.4
+                                         (damped dynamics, FIRE, static: lce_fem_minimize;
+                                         is it a minimum: lce_fem_lowest_mode); 8.4
                                          lce_fem_height, lce_fem_pattern; 8.5 lce_fem_write_vtk,
                                          lce_fem_save/load, lce_fem_checkpoint_mesh
      9. Linear stability                 lce_stab_base_state, lce_stab_moduli, lce_stab_relaxed_moduli,
@@ -91,6 +92,10 @@
        (forward differences, step 1e-7 h; in 3D on the y-invariant fields, or on the first
        tangent_modes y-Fourier modes); an inverted trial is
        a rejected step; converged on the same force residual as the dynamics.
+     - Stability of an equilibrium (section 8.3b, lce_fem_lowest_mode): LOBPCG on K x = lambda M x,
+       K v by central differences of the forces (step 1e-5 h); its Rayleigh quotient bounds the
+       lowest eigenvalue from above, so lambda < 0 proves a saddle; stopped when the residual
+       bound is below tol max(|lambda|, 1e-3 mu/t^2).
      - Stability (section 9): moduli by central differences of the stress (step h, error ~h^2);
        stability from the surface impedance built on an orthonormal basis of the decaying
        invariant subspace (no eigenvectors, so repeated roots are safe). Moduli below 1e-10 count
@@ -912,6 +917,32 @@ LCEDEF void lce_fem_static_reset(lce_fem_static_t *st);
 LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, const lce_fem_solve_options_t *opts,
                                    const lce_fem_static_options_t *sopts, lce_fem_static_t *st,
                                    lce_fem_stats_t *stats, long *evals);
+/* Stability of an equilibrium (lce.h 8.3b, STABILITY). The lowest eigenpair of the stiffness K
+   (the Hessian of the energy over the free dofs) against the lumped volumes M:
+   K x = lambda M x, so lambda is the lowest squared frequency omega^2 rho. A static solver
+   stops at any point where the forces vanish, a flat state past its instability included (a
+   saddle: its unstable mode grows by a factor 1 + |lambda|/k per iteration, k the
+   preconditioner's stiffness, so a weak instability is converged onto); lambda < 0 says so. */
+typedef struct lce_fem_stability {
+    double lambda;     /* Rayleigh quotient x.Kx / x.Mx of the mode, in units of mu / Lz^2. It is
+                          an upper bound of the lowest eigenvalue (up to the difference
+                          quotients' error), so lambda < 0 proves a saddle */
+    double bound;      /* |K x - lambda M x|_M^-1 / |x|_M (same units): some eigenvalue lies within
+                          bound of lambda; stopped when bound <= tol max(|lambda|, 1e-3) */
+    long evals;        /* force evaluations used (two per product K v) */
+    int iters;         /* LOBPCG iterations */
+    int converged;     /* 1 if the bound met the tolerance */
+} lce_fem_stability_t;
+/* lce_fem_lowest_mode: LOBPCG (Knyazev 2001) with one vector, preconditioned by the static
+   solver's preconditioner (sopts->precond 0, 1 or 2; 5 uses 2; NULL: the default), K v by central
+   differences of lce_fem_forces (the largest nodal step 1e-5 min(h)). mode (3 nnodes, may be
+   NULL): on entry a start if it is nonzero on a free dof (a neighbouring state's mode), else a
+   deterministic random start; on exit the mode, largest nodal component 1, zero on clamped
+   nodes. tol <= 0: 1e-2; max_iter <= 0: 300. fem->u is left as it was. LCE_OK (out->converged
+   says whether the bound met tol), LCE_ERR_ARGS, LCE_ERR_NOMEM, or the forces' error
+   (LCE_ERR_INVERTED with fem->fail: the state is at the edge of inversion). */
+LCEDEF lce_result lce_fem_lowest_mode(lce_fem_t *fem, const lce_material_t *m, const lce_fem_static_options_t *sopts,
+                                      double tol, int max_iter, double *mode, lce_fem_stability_t *out);
 /* number of doubles of the packed state (with memory = 1, else only the scalars: a resumed run
    then restarts its memory, equal to an uninterrupted run only at a restart) */
 LCEDEF long lce_fem_static_pack_size(const lce_fem_static_t *st, int memory);
@@ -9260,6 +9291,225 @@ done:
     if (evals_out) *evals_out = st->evals - ev0;
     if (st == &tmp) lce_fem_static_free(&tmp);
     return r;
+}
+
+/* ---- STABILITY: the lowest eigenpair of K x = lambda M x --------------------------------
+   K is the Hessian of the energy over the free dofs, M the lumped volumes (fem->mass), so lambda
+   is the lowest omega^2 rho of the slab about the state (units mu / length^2; reported in
+   mu / Lz^2). LOBPCG with block size one (Knyazev 2001): x the mode, w = P^-1 r the
+   preconditioned residual r = K x - lambda M x, p the last step; the next x minimises the
+   Rayleigh quotient over span{x, w, p}, a 3 x 3 generalised eigenproblem. w and p are made
+   M-orthogonal to x and M-normalised, so its Gram matrix is I up to w.Mp; when w and p are
+   nearly dependent (Gram pivot below 1e-10) p is dropped for that step. P is the static
+   solver's SPD model of K (the Fourier solve of the linearised slab), so the iteration count
+   depends on how far K is from it (soft relaxed modes), hardly on the mesh. K v = (g(u + e v) -
+   g(u - e v)) / 2e, g = -f, e = 1e-5 min(h) / max|v|: truncation O(e^2), round-off ~1e-11 of
+   the element stiffness. K x, K w, K p are carried along by the same linear combinations, and
+   K x is recomputed every 20 iterations against drift. The Rayleigh quotient of any x bounds
+   the lowest eigenvalue from above, so a negative lambda proves a saddle whatever the
+   convergence; a positive one is the lowest eigenvalue if the start had a component along its
+   mode (a random start has, with probability one). Some eigenvalue lies within the residual
+   bound |r|_M^-1 of lambda (and within bound^2 / gap of it). */
+static lce_result lce__fst_hess_vec(lce_fem_t *fem, const lce_material_t *m, const double *v, double *Kv,
+                                    double *xt, double *gt, double hmin, long *evals)
+{
+    long n3 = 3 * fem->nnodes, i;
+    double vmax = lce__fst_maxnode(v, n3), e, E;
+    lce_result r;
+    if (!(vmax > 0)) { memset(Kv, 0, n3 * sizeof(double)); return LCE_OK; }
+    e = 1e-5 * hmin / vmax;
+    for (i = 0; i < n3; i++) xt[i] = fem->u[i] + e * v[i];
+    r = lce_fem_forces(fem, m, xt, Kv, &E); (*evals)++;
+    if (r != LCE_OK) return r;
+    for (i = 0; i < n3; i++) xt[i] = fem->u[i] - e * v[i];
+    r = lce_fem_forces(fem, m, xt, gt, &E); (*evals)++;
+    if (r != LCE_OK) return r;
+    for (i = 0; i < n3; i++) Kv[i] = (gt[i] - Kv[i]) / (2 * e);   /* f = -g */
+    return LCE_OK;
+}
+
+/* M-weighted dot product (serial, fixed order: deterministic) */
+static double lce__fst_mdot(const double *a, const double *b, const double *mass, long nn)
+{
+    double s = 0;
+    long n;
+    for (n = 0; n < nn; n++) s += mass[n] * (a[3 * n] * b[3 * n] + a[3 * n + 1] * b[3 * n + 1] + a[3 * n + 2] * b[3 * n + 2]);
+    return s;
+}
+
+/* lowest eigenpair of the symmetric pencil (A, B), n = 2 or 3, B SPD with unit diagonal: y (n)
+   with y.B y = 1; returns 0 when B's Cholesky pivot falls below 1e-10 (nearly dependent) */
+static int lce__fst_pencil_lowest(int n, const double A[9], const double B[9], double y[3], double *lam)
+{
+    double L[9] = {0}, C[9], Li[9] = {0}, w[3], V[9], T[9];
+    int i, j, k;
+    for (j = 0; j < n; j++) {   /* Cholesky B = L L^T */
+        double d = B[3 * j + j];
+        for (k = 0; k < j; k++) d -= L[3 * j + k] * L[3 * j + k];
+        if (!(d > 1e-10)) return 0;
+        L[3 * j + j] = sqrt(d);
+        for (i = j + 1; i < n; i++) {
+            double s = B[3 * i + j];
+            for (k = 0; k < j; k++) s -= L[3 * i + k] * L[3 * j + k];
+            L[3 * i + j] = s / L[3 * j + j];
+        }
+    }
+    for (j = 0; j < n; j++) {   /* Li = L^-1 (lower triangular) */
+        Li[3 * j + j] = 1.0 / L[3 * j + j];
+        for (i = j + 1; i < n; i++) {
+            double s = 0;
+            for (k = j; k < i; k++) s -= L[3 * i + k] * Li[3 * k + j];
+            Li[3 * i + j] = s / L[3 * i + i];
+        }
+    }
+    for (i = 0; i < n; i++) for (j = 0; j < n; j++) {   /* T = Li A */
+        double s = 0;
+        for (k = 0; k < n; k++) s += Li[3 * i + k] * A[3 * k + j];
+        T[3 * i + j] = s;
+    }
+    for (i = 0; i < n; i++) for (j = 0; j < n; j++) {   /* C = T Li^T */
+        double s = 0;
+        for (k = 0; k < n; k++) s += T[3 * i + k] * Li[3 * j + k];
+        C[3 * i + j] = s;
+    }
+    if (n == 3) {
+        if (lce_eig3_sym(C, w, V) != LCE_OK) return 0;
+        *lam = w[0];
+        for (i = 0; i < 3; i++) { double s = 0; for (k = 0; k < 3; k++) s += Li[3 * k + i] * V[3 * k]; y[i] = s; }
+    } else {   /* 2 x 2: lowest root and its vector, the better-conditioned of the two forms */
+        double a = C[0], b = 0.5 * (C[1] + C[3]), d = C[4], l = 0.5 * (a + d) - sqrt(0.25 * (a - d) * (a - d) + b * b);
+        double z0 = b, z1 = l - a, nz = sqrt(z0 * z0 + z1 * z1);
+        if (fabs(l - d) > fabs(z1)) { z0 = l - d; z1 = b; nz = sqrt(z0 * z0 + z1 * z1); }
+        if (!(nz > 0)) { z0 = 1; z1 = 0; nz = 1; }
+        z0 /= nz; z1 /= nz;
+        *lam = l;
+        y[0] = Li[0] * z0 + Li[3] * z1; y[1] = Li[4] * z1; y[2] = 0;
+    }
+    return 1;
+}
+
+LCEDEF lce_result lce_fem_lowest_mode(lce_fem_t *fem, const lce_material_t *m, const lce_fem_static_options_t *sopts,
+                                      double tol, int max_iter, double *mode, lce_fem_stability_t *out)
+{
+    lce_fem_static_options_t so = sopts ? *sopts : lce_fem_static_options_default();
+    lce_fem_static_t st;
+    lce_fem_stability_t res;
+    long n3, nn, i, a, evals = 0;
+    double *buf = NULL, *x, *Kx, *w, *Kw, *p, *Kp, *t, *xt, *gt, *mass;
+    double hmin, unit, lam = 0, bound = 0, s, E;
+    int it = 0, have_p = 0, start = 0;
+    lce_result rc;
+    if (!fem || !m || !fem->u || !fem->mass || !out) return LCE_ERR_ARGS;
+    memset(&res, 0, sizeof res);
+    if (!(tol > 0)) tol = 1e-2;
+    if (max_iter <= 0) max_iter = 300;
+    if (so.precond != 0 && so.precond != 1) so.precond = 2;
+    so.method = LCE_FEM_STATIC_LBFGS; so.memory = 1;
+    rc = lce_fem_static_create(&st, fem, &so);
+    if (rc != LCE_OK) return rc;
+    n3 = st.n3; nn = fem->nnodes; mass = fem->mass;
+    hmin = fem->h[0] < fem->h[1] ? fem->h[0] : fem->h[1];
+    if (fem->h[2] < hmin) hmin = fem->h[2];
+    unit = m->mu / (fem->L[2] * fem->L[2]);
+    lce__fst_precond(fem, m, so.precond == 1, st.dinv);
+    if (so.precond == 2) { rc = lce__fst_fourier_setup(&st, fem, m); if (rc != LCE_OK) goto done; }
+    buf = (double *)LCE_MALLOC((size_t)n3 * 9 * sizeof(double));
+    if (!buf) { rc = LCE_ERR_NOMEM; goto done; }
+    x = buf; Kx = x + n3; w = Kx + n3; Kw = w + n3; p = Kw + n3; Kp = p + n3; t = Kp + n3;
+    xt = t + n3; gt = xt + n3;
+    if (mode) for (a = 0; a < nn; a++) if (!lce_fem_node_fixed(fem, a))
+        for (i = 3 * a; i < 3 * a + 3; i++) if (mode[i] != 0) start = 1;
+    {
+        lce_rng_t rng;
+        lce_rng_seed(&rng, 20011);
+        for (a = 0; a < nn; a++) {
+            int fx = lce_fem_node_fixed(fem, a);
+            for (i = 3 * a; i < 3 * a + 3; i++) {
+                double rv = lce_rng_uniform(&rng) - 0.5;
+                x[i] = fx ? 0.0 : start ? mode[i] : rv;
+            }
+        }
+    }
+    rc = lce__fst_hess_vec(fem, m, x, Kx, xt, gt, hmin, &evals);
+    if (rc != LCE_OK) goto done;
+    s = 1.0 / sqrt(lce__fst_mdot(x, x, mass, nn));
+    for (i = 0; i < n3; i++) { x[i] *= s; Kx[i] *= s; }
+    for (it = 0;; it++) {
+        double A[9], B[9], y[3], lnew, c, nw;
+        int nb;
+        lam = lce__fst_dot(x, Kx, n3);
+        bound = 0;
+        for (a = 0; a < nn; a++) {
+            double q = lce_fem_node_fixed(fem, a) ? 0.0 : 1.0 / mass[a];
+            for (i = 3 * a; i < 3 * a + 3; i++) {
+                t[i] = lce_fem_node_fixed(fem, a) ? 0.0 : Kx[i] - lam * mass[a] * x[i];
+                bound += q * t[i] * t[i];
+            }
+        }
+        bound = sqrt(bound);
+        if (bound <= tol * fmax(fabs(lam), 1e-3 * unit)) { res.converged = 1; break; }
+        if (it >= max_iter) break;
+        lce__fst_prec(&st, fem, t, w);
+        c = lce__fst_mdot(x, w, mass, nn);
+        for (i = 0; i < n3; i++) w[i] -= c * x[i];
+        nw = sqrt(lce__fst_mdot(w, w, mass, nn));
+        if (!(nw > 0)) { res.converged = 1; break; }
+        for (i = 0; i < n3; i++) w[i] /= nw;
+        rc = lce__fst_hess_vec(fem, m, w, Kw, xt, gt, hmin, &evals);
+        if (rc != LCE_OK) goto done;
+        /* Rayleigh-Ritz on span{x, w, p}: A = S^T K S (symmetrised), B = S^T M S */
+        A[0] = lam;
+        A[1] = A[3] = 0.5 * (lce__fst_dot(x, Kw, n3) + lce__fst_dot(w, Kx, n3));
+        A[4] = lce__fst_dot(w, Kw, n3);
+        B[0] = B[4] = 1; B[1] = B[3] = 0;
+        nb = 2;
+        if (have_p) {
+            A[2] = A[6] = 0.5 * (lce__fst_dot(x, Kp, n3) + lce__fst_dot(p, Kx, n3));
+            A[5] = A[7] = 0.5 * (lce__fst_dot(w, Kp, n3) + lce__fst_dot(p, Kw, n3));
+            A[8] = lce__fst_dot(p, Kp, n3);
+            B[2] = B[6] = 0; B[5] = B[7] = lce__fst_mdot(w, p, mass, nn); B[8] = 1;
+            nb = 3;
+            if (!lce__fst_pencil_lowest(3, A, B, y, &lnew)) nb = 2;
+        }
+        if (nb == 2) {
+            double A2[9] = {0}, B2[9] = {0};
+            A2[0] = A[0]; A2[1] = A[1]; A2[3] = A[3]; A2[4] = A[4];
+            B2[0] = B2[4] = 1;
+            if (!lce__fst_pencil_lowest(2, A2, B2, y, &lnew)) { res.converged = 1; break; }
+            y[2] = 0;
+        }
+        /* p <- y1 w + y2 p, x <- y0 x + p (with their K images), then M-orthonormalise */
+        for (i = 0; i < n3; i++) {
+            double pn = y[1] * w[i] + (nb == 3 ? y[2] * p[i] : 0.0);
+            double Kpn = y[1] * Kw[i] + (nb == 3 ? y[2] * Kp[i] : 0.0);
+            p[i] = pn; Kp[i] = Kpn;
+            x[i] = y[0] * x[i] + pn; Kx[i] = y[0] * Kx[i] + Kpn;
+        }
+        s = 1.0 / sqrt(lce__fst_mdot(x, x, mass, nn));
+        for (i = 0; i < n3; i++) { x[i] *= s; Kx[i] *= s; }
+        c = lce__fst_mdot(x, p, mass, nn);
+        for (i = 0; i < n3; i++) { p[i] -= c * x[i]; Kp[i] -= c * Kx[i]; }
+        nw = sqrt(lce__fst_mdot(p, p, mass, nn));
+        have_p = nw > 0;
+        if (have_p) for (i = 0; i < n3; i++) { p[i] /= nw; Kp[i] /= nw; }
+        if ((it + 1) % 20 == 0) {   /* recompute K x against the drift of the recurrences */
+            rc = lce__fst_hess_vec(fem, m, x, Kx, xt, gt, hmin, &evals);
+            if (rc != LCE_OK) goto done;
+        }
+    }
+    if (mode) {
+        s = lce__fst_maxnode(x, n3);
+        for (i = 0; i < n3; i++) mode[i] = s > 0 ? x[i] / s : 0.0;
+    }
+    rc = lce_fem_forces(fem, m, fem->u, gt, &E);   /* leave fem's last-evaluation fields at u */
+    evals++;
+done:
+    res.lambda = lam / unit; res.bound = bound / unit;
+    res.evals = evals; res.iters = it;
+    *out = res;
+    LCE_FREE(buf);
+    lce_fem_static_free(&st);
+    return rc;
 }
 
 #define LCE__FST_NHEAD 24   /* 22 before the etol window (still read) */

@@ -83,6 +83,12 @@ typedef struct stage_rec {
 #define REC_N 6
 #define EXTRA_HEAD 8
 
+#ifndef EIG_ITERS
+/* LOBPCG iterations of the stability check (lce_fem_lowest_mode): ~70-300 on NH slabs, ~3500 on
+   a relaxed-law cell near its onset (docs/VALIDATION.md) */
+#define EIG_ITERS 5000
+#endif
+
 typedef struct run {
     scene_t sc;
     const char *scene_path;
@@ -110,6 +116,7 @@ typedef struct run {
     int ckpt_failed;       /* a periodic checkpoint could not be written (exit 3 at the end) */
     int frame_failed;      /* a frame could not be written (exit 3 at the end) */
     int interpolated[3];   /* start = a checkpoint of another mesh: its nodes (else 0) */
+    double *mode;          /* stability = 1: the lowest mode of the last check (3 nnodes) */
 } run;
 
 /* the stage parameter: the ramped one, or without a ramp f when the scene gives it (a mixture's
@@ -573,8 +580,8 @@ static void run_free(run *R)
 {
     if (R->log) fclose(R->log);
     R->log = NULL;
-    free(R->hbuf); free(R->params); free(R->rec);
-    R->hbuf = NULL; R->params = NULL; R->rec = NULL;
+    free(R->hbuf); free(R->params); free(R->rec); free(R->mode);
+    R->hbuf = NULL; R->params = NULL; R->rec = NULL; R->mode = NULL;
     if (R->fem_ok) lce_fem_free(&R->fem);
     R->fem_ok = 0;
     if (R->table) lce_tab_free(R->table);
@@ -618,7 +625,9 @@ static int run_stages(run *R, int mid)
     lce_fem_pattern_t pat;
     for (s = R->stage; s < R->nstages; s++) {
         lce_fem_stats_t st;
+        lce_fem_stability_t stab;
         double t0 = now_s(), ampt;
+        int nesc, stab_done;
         R->stage = s;
         R->t_stage0 = t0;
         R->prog_step = -1;
@@ -651,6 +660,8 @@ static int run_stages(run *R, int mid)
         R->solve.tangent = !R->sc.precond ? 0 : R->sc.tangent_modes > 0 ? R->sc.tangent_modes : -1;
         R->solve.max_steps = R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
         mid = 0;
+        nesc = 0; stab_done = 0;
+    solve_stage:
         r = lce_fem_relax(&R->fem, &R->mat, &R->solve, &st);
         if (R->sc.progress && R->tty) fprintf(stderr, "\n");
         if (r == LCE_ERR_INTERRUPTED && R->nonfinite) { nonfinite_msg(R, s); return CLI_FAIL; }
@@ -684,6 +695,34 @@ static int run_stages(run *R, int mid)
         }
         ampt = amplitude_over_t(R, R->hbuf);
         if (!stage_finite(&st, ampt)) { nonfinite_msg(R, s); return CLI_FAIL; }
+        if (R->sc.stability) {
+            /* is the equilibrium a minimum? A static solve stops at a saddle as readily (a flat
+               state just past its instability); saddle_escape pushes along the unstable mode and
+               solves again, at most 3 times per stage (lce.h 8.3b, STABILITY) */
+            lce_result q;
+            memset(R->mode, 0, 3 * (size_t)R->fem.nnodes * sizeof(double));  /* deterministic start */
+            q = lce_fem_lowest_mode(&R->fem, &R->mat, NULL, 1e-2, EIG_ITERS, R->mode, &stab);
+            if (q != LCE_OK) { cli_err("stage %d: the stability check failed: %s", s + 1, lce_result_string(q)); return CLI_FAIL; }
+            stab_done = 1;
+            if (!(stab.lambda < 0) && !stab.converged)
+                fprintf(stderr, "lce-fem: stage %d (%s = %.4f): the stability check stopped unconverged after %d iterations "
+                                "(lowest eigenvalue <= %.4g mu/t^2, bound %.2g): the state may still be a saddle\n",
+                        s + 1, param_name(R), R->params[s], stab.iters, stab.lambda, stab.bound);
+            if (stab.lambda < 0)
+                fprintf(stderr, "lce-fem: stage %d (%s = %.4f): the equilibrium is a saddle (lowest stiffness eigenvalue %.4g mu/t^2)%s\n",
+                        s + 1, param_name(R), R->params[s], stab.lambda,
+                        R->sc.saddle_escape > 0 && nesc < 3 && r == LCE_OK ? "; pushing along its mode and solving again" : "");
+            if (stab.lambda < 0 && R->sc.saddle_escape > 0 && nesc < 3 && r == LCE_OK) {
+                long a, i;
+                for (a = 0; a < R->fem.nnodes; a++)
+                    for (i = 3 * a; i < 3 * a + 3; i++) R->fem.u[i] += R->sc.saddle_escape * R->fem.h[2] * R->mode[i];
+                if (R->fem.static_state) lce_fem_static_reset(R->fem.static_state);
+                memset(R->fem.v, 0, 3 * (size_t)R->fem.nnodes * sizeof(double));
+                R->solve.max_steps = R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
+                nesc++;
+                goto solve_stage;
+            }
+        }
         R->total_steps += R->fem.steps;
         R->rec[R->nrec].param = R->params[s];
         R->rec[R->nrec].amp = ampt;
@@ -701,12 +740,17 @@ static int run_stages(run *R, int mid)
             if (R->sc.precond && R->sc.tangent_modes == 1) snprintf(pre, sizeof pre, " precond=tangent");
             else if (R->sc.precond && R->sc.tangent_modes == 0) snprintf(pre, sizeof pre, " precond=tangent modes=all");
             else if (R->sc.precond) snprintf(pre, sizeof pre, " precond=tangent modes=%d", R->sc.tangent_modes);
-            fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld evals=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs%s\n",
+            char stb[112] = "";
+            if (stab_done)
+                snprintf(stb, sizeof stb, " lowest_eig=%.6e bound=%.1e eig_evals=%ld%s%s", stab.lambda, stab.bound, stab.evals,
+                         stab.converged ? "" : " eig_unconverged",
+                         nesc ? (nesc == 1 ? " escaped=1" : nesc == 2 ? " escaped=2" : " escaped=3") : "");
+            fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld evals=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs%s%s\n",
                     s + 1, param_name(R), R->params[s], choice_name(ch_solver, R->method),
                     r != LCE_OK ? "NOT-CONVERGED" : st.converged == 2 ? "converged-energy" : "converged", R->fem.steps,
                     R->fem.steps + (R->method == LCE_FEM_STATIC ? 0 : 1), /* the static solver counts evaluations as steps */
                     R->rec[R->nrec - 1].epv, ampt, st.fres, pat.mode[0].wavelength / R->fem.L[2], pat.mode[0].angle,
-                    pat.mode[0].mx, pat.mode[0].my, now_s() - t0, pre);
+                    pat.mode[0].mx, pat.mode[0].my, now_s() - t0, pre, stb);
             fflush(R->log);
         }
         if (r == LCE_ERR_NOCONV)
@@ -864,7 +908,8 @@ static int fem_main(run *R, int argc, char **argv)
         R->fem_ok = 1;
     }
     R->hbuf = (double *)malloc((size_t)R->fem.nx * R->fem.ny * sizeof(double));
-    if (!R->hbuf) { cli_err("out of memory"); return CLI_FAIL; }
+    if (R->sc.stability) R->mode = (double *)malloc(3 * (size_t)R->fem.nnodes * sizeof(double));
+    if (!R->hbuf || (R->sc.stability && !R->mode)) { cli_err("out of memory"); return CLI_FAIL; }
     R->solve = lce_fem_solve_options_default();
     R->solve.rho = R->sc.rho; R->solve.dt_factor = R->sc.dt_factor; R->solve.damping = R->sc.damping;
     R->solve.etol = R->sc.etol; R->solve.ewindow = R->sc.etol_window;

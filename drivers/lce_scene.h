@@ -41,6 +41,8 @@ typedef struct scene {
     double fire_dtmax;
     double noise;
     int noise_each_stage;
+    int stability;               /* 1: the lowest stiffness eigenvalue after each stage */
+    double saddle_escape;        /* push along an unstable mode [units of hz] (0 = report only) */
     char wave[PATH_MAX_SCENE];   /* "A i1 j1 [i2 j2 ...]" as given; parsed into: */
     double wave_amp;             /*   amplitude [units of Lz] */
     int wave_ij[8], nwave;       /*   up to 4 integer wave vectors (i, j) of the box */
@@ -137,6 +139,8 @@ static const key_t keys[] = {
     K("fire_dtmax", fire_dtmax, T_DBL, "1.6", NULL, 0, 4, OPEN_LO, NULL, "largest FIRE step in units of the stable dt"),
     K("noise", noise, T_DBL, "1e-3", NULL, 0, 0.5, OPEN_HI, NULL, "seeded random perturbation of free nodes, in units of hz"),
     K("noise_each_stage", noise_each_stage, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: perturb at every loading stage; 0: only at the start"),
+    K("stability", stability, T_BOOL, "0", NULL, 0, 1, 0, NULL, "1: after each stage the lowest eigenvalue of the stiffness (mu/t^2) in the log: negative = a saddle, not a minimum (lce.h 8.3b)"),
+    K("saddle_escape", saddle_escape, T_DBL, "0", NULL, 0, 0.5, OPEN_HI, NULL, "with stability = 1: at a saddle push along the unstable mode by this much (units of hz) and solve again (0 = report only)"),
     K("wave", wave, T_TEXT, NULL, "none", 0, 0, 0, NULL, "A i1 j1 [i2 j2 ..]: seed u_z += A Lz cos(2pi(i X/Lx + j Y/Ly)) at the start (A 1 1 -1 1: cross-hatch)"),
     K("seed", seed, T_U64, "1", NULL, 0, 0, 0, NULL, "random seed (unsigned 64-bit integer)"),
     K("start", start, T_STR, "reference", NULL, 0, 0, 0, ch_start, "reference, or a checkpoint to start from (its u, not its protocol); of another mesh of the same thickness: interpolated"),
@@ -361,6 +365,8 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
     /* the solver's options */
     if ((s->solver == LCE_FEM_FIRE || s->solver == LCE_FEM_STATIC) && given(s, "damping"))
         SCENE_ERR(given(s, "damping"), "damping has no effect with solver = %s", s->solver == LCE_FEM_FIRE ? "fire" : "static");
+    if (given(s, "saddle_escape") && !s->stability)
+        SCENE_ERR(given(s, "saddle_escape"), "saddle_escape has no effect without stability = 1");
     if ((s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE) && given(s, "etol"))
         SCENE_ERR(given(s, "etol"), "etol has no effect with solver = %s (only the static solver tests the energy)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
     if (!(s->etol > 0) && given(s, "etol_window")) SCENE_ERR(given(s, "etol_window"), "etol_window has no effect without etol > 0");

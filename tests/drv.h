@@ -92,6 +92,29 @@ static int drv_has(const char *name, const char *needle)
     return strstr(buf, needle) != NULL;
 }
 
+/* the value after `key` on the first line of file `name` that starts with `line` (a log's stage
+   line): 1 and the word in out, else 0 */
+#if defined(__GNUC__)
+__attribute__((unused))
+#endif
+static int drv_field(const char *name, const char *line, const char *key, char *out, size_t n)
+{
+    static char buf[1 << 16];
+    const char *p = buf, *k, *e;
+    size_t ll = strlen(line), m;
+    out[0] = 0;
+    if (drv_read(name, buf, sizeof buf) < 0) return 0;
+    while (*p && strncmp(p, line, ll)) { p = strchr(p, '\n'); if (!p) return 0; p++; }
+    if (!*p) return 0;
+    e = strchr(p, '\n'); if (!e) e = p + strlen(p);
+    k = strstr(p, key);
+    if (!k || k >= e) return 0;
+    k += strlen(key);
+    for (m = 0; k + m < e && k[m] != ' ' && m + 1 < n; m++) out[m] = k[m];
+    out[m] = 0;
+    return m > 0;
+}
+
 /* a sanitizer report in the last stderr */
 static int drv_sanitizer(void)
 {

@@ -321,6 +321,28 @@ int main(void)
                               "noise = 0\nftol = 1e-2\nheight = 0\nsvg = 0\nprogress = 0\nout = mixf\n", -1);
         expect(0, NULL, "$B/lce-fem mixf.scene");
         CHECK(drv_has("mixf.log", "stage 1 f=0.500000 "));
+        /* stability = 1: the flat NH-spont slab (plane strain, h = t/16) is a minimum at lambda_s =
+           2.2 and a saddle at 2.6 (its linear threshold on this mesh lies between, docs/VALIDATION.md);
+           without saddle_escape the static solver stays on the saddle and says so, with it the
+           stage leaves it for a patterned minimum */
+        {
+            const char *st = "Lx = 0.1\nLy = 0.00625\nLz = 0.1\nnx = 16\nny = 1\nnz = 17\nlaw = nh-spont\nramp = lambda_s\n"
+                             "ramp_from = 2.2\nramp_to = 2.6\nramp_step = 0.4\nsolver = static\nnoise = 0\nftol = 1e-8\n"
+                             "stability = 1\nheight = 0\nsvg = 0\nprogress = 0\n";
+            char amp[64];
+            snprintf(text, sizeof text, "%sout = stab\n", st);
+            drv_put("stab.scene", text, -1);
+            expect(0, "stage 2 (lambda_s = 2.6000): the equilibrium is a saddle", "$B/lce-fem stab.scene");
+            CHECK(drv_has("stab.log", "amp/t=0.000000") && drv_has("stab.log", " lowest_eig=-"));
+            CHECK(drv_field("stab.log", "stage 1 ", "lowest_eig=", amp, sizeof amp) && atof(amp) > 0);
+            snprintf(text, sizeof text, "%ssaddle_escape = 0.1\nout = stabe\n", st);
+            drv_put("stabe.scene", text, -1);
+            expect(0, "pushing along its mode and solving again", "$B/lce-fem stabe.scene");
+            CHECK(drv_field("stabe.log", "stage 2 ", "amp/t=", amp, sizeof amp) && atof(amp) > 0.05);
+            CHECK(drv_field("stabe.log", "stage 2 ", "lowest_eig=", amp, sizeof amp) && atof(amp) > 0);
+            CHECK(drv_has("stabe.log", " escaped=1"));
+            scene(1, "s.scene:9: saddle_escape has no effect without stability = 1", "saddle_escape = 0.1\n");
+        }
         /* scripts/cell_meshes.sh: the same cell on a finer mesh from its state; whole spacings only */
         expect(0, NULL, "LCE_FEM=$B/lce-fem sh $B/../scripts/cell_meshes.sh seqc.scene cm 20 > cm.txt");
         CHECK(drv_has("cm.txt", "mesh t/20 20x2x21: stage 1 lambda_s=1.800000 ") && drv_has("cm/t20.scene", "\nstart = seqc.ckpt\n"));

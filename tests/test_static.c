@@ -613,6 +613,94 @@ static void test_tangent_modes(void)
     }
 }
 
+/* lce_fem_lowest_mode against the dense Hessian: a small noisy NH-spont slab (36 free nodes),
+   K by central differences column by column, the lowest eigenvalue of M^-1/2 K M^-1/2 by
+   Jacobi; LOBPCG with each preconditioner gives it to 1e-6, from a random start and from a
+   neighbour's mode; the mode is M-orthogonal to nothing but is a Rayleigh minimiser: its
+   quotient is that eigenvalue; fem->u is unchanged. */
+static void test_lowest_mode_dense(void)
+{
+    lce_fem_t fem;
+    lce_fem_mesh_options_t o = mesh(0.2, 0.15, 0.1, 4, 3, 4);
+    lce_material_t m = nhs(1.6);
+    lce_fem_stability_t s;
+    long n3, nf = 0, i, j, a, *dof, ev0;
+    double *K, *w, *V, *u0, *fp, *fm, *mode, E, e = 1e-6, lmin, unit;
+    int pc;
+    CHECK(lce_fem_create(&fem, &o) == LCE_OK);
+    noise(&fem, 0.3, 11);
+    n3 = 3 * fem.nnodes;
+    dof = (long *)malloc(n3 * sizeof(long));
+    for (a = 0; a < fem.nnodes; a++) if (!lce_fem_node_fixed(&fem, a)) for (i = 0; i < 3; i++) dof[nf++] = 3 * a + i;
+    K = (double *)malloc(nf * nf * sizeof(double)); w = (double *)malloc(nf * sizeof(double));
+    V = (double *)malloc(nf * nf * sizeof(double)); u0 = (double *)malloc(n3 * sizeof(double));
+    fp = (double *)malloc(n3 * sizeof(double)); fm = (double *)malloc(n3 * sizeof(double));
+    mode = (double *)calloc(n3, sizeof(double));
+    memcpy(u0, fem.u, n3 * sizeof(double));
+    for (j = 0; j < nf; j++) {
+        memcpy(fem.u, u0, n3 * sizeof(double)); fem.u[dof[j]] += e;
+        CHECK(lce_fem_forces(&fem, &m, fem.u, fp, &E) == LCE_OK);
+        memcpy(fem.u, u0, n3 * sizeof(double)); fem.u[dof[j]] -= e;
+        CHECK(lce_fem_forces(&fem, &m, fem.u, fm, &E) == LCE_OK);
+        for (i = 0; i < nf; i++)
+            K[i * nf + j] = -(fp[dof[i]] - fm[dof[i]]) / (2 * e) / sqrt(fem.mass[dof[i] / 3] * fem.mass[dof[j] / 3]);
+    }
+    memcpy(fem.u, u0, n3 * sizeof(double));
+    for (i = 0; i < nf; i++) for (j = 0; j < i; j++) K[i * nf + j] = K[j * nf + i] = 0.5 * (K[i * nf + j] + K[j * nf + i]);
+    lce__jacobi_n((int)nf, K, w, V);
+    lmin = w[0];
+    for (i = 1; i < nf; i++) if (w[i] < lmin) lmin = w[i];
+    unit = m.mu / (fem.L[2] * fem.L[2]);
+    for (pc = 0; pc <= 2; pc++) {
+        lce_fem_static_options_t sp = lce_fem_static_options_default();
+        sp.precond = pc;
+        CHECK(lce_fem_lowest_mode(&fem, &m, &sp, 1e-8, 2000, NULL, &s) == LCE_OK);
+        if (getenv("LCE_DEBUG")) printf("precond %d: lambda %.12g dense %.12g bound %.2e iters %d evals %ld\n", pc, s.lambda, lmin / unit, s.bound, s.iters, s.evals);
+        CHECK(s.converged == 1);
+        CHECK_NEAR(s.lambda, lmin / unit, 1e-6, 0);
+        CHECK(s.lambda - s.bound <= lmin / unit + 1e-9 && lmin / unit <= s.lambda + 1e-9);
+    }
+    for (i = 0; i < n3; i++) CHECK(fem.u[i] == u0[i]);
+    /* the mode returned; restarting from it converges at once to the same lambda */
+    CHECK(lce_fem_lowest_mode(&fem, &m, NULL, 1e-8, 2000, mode, &s) == LCE_OK);
+    CHECK_NEAR(lce__fst_maxnode(mode, n3), 1.0, 1e-14, 0);
+    for (a = 0; a < fem.nnodes; a++) if (lce_fem_node_fixed(&fem, a)) CHECK(mode[3 * a] == 0 && mode[3 * a + 2] == 0);
+    ev0 = s.evals;
+    CHECK(lce_fem_lowest_mode(&fem, &m, NULL, 1e-8, 2000, mode, &s) == LCE_OK);
+    CHECK(s.converged == 1 && s.evals < ev0);
+    CHECK_NEAR(s.lambda, lmin / unit, 1e-6, 0);
+    free(dof); free(K); free(w); free(V); free(u0); free(fp); free(fm); free(mode);
+    lce_fem_free(&fem);
+}
+
+/* The flat NH-spont slab in plane strain (n0 = x, 24 x 1 x 25 nodes, h = t/24): its lowest
+   eigenvalue at the homogeneous state falls through zero between lambda_s = 2.0 and 2.6, around
+   Biot's 2.2428 (section 9, bulk 100 mu), so a static solve from the flat state at 2.6 without
+   noise stops at a saddle that lowest_mode exposes (lambda < 0), and one at 2.0 at a minimum. */
+static void test_lowest_mode_flat(void)
+{
+    double ls[2] = {2.0, 2.6}, lam[2];
+    int q;
+    for (q = 0; q < 2; q++) {
+        lce_fem_t fem;
+        lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 24, 0.1, 24, 1, 25);
+        lce_material_t m = nhs(ls[q]);
+        lce_fem_solve_options_t so = lce_fem_solve_options_default();
+        lce_fem_stats_t st;
+        lce_fem_stability_t s;
+        m.n0[0] = 1; m.n0[1] = 0; m.n0[2] = 0;
+        CHECK(lce_fem_create(&fem, &o) == LCE_OK);
+        so.ftol = 1e-9; so.max_steps = 20000;
+        CHECK(lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, NULL) == LCE_OK);
+        CHECK(lce_fem_lowest_mode(&fem, &m, NULL, 1e-3, 1000, NULL, &s) == LCE_OK);
+        CHECK(s.converged == 1);
+        lam[q] = s.lambda;
+        if (getenv("LCE_DEBUG")) printf("flat ls %.2f: lambda %.6g bound %.2e iters %d evals %ld (solve %ld)\n", ls[q], s.lambda, s.bound, s.iters, s.evals, st.steps);
+        lce_fem_free(&fem);
+    }
+    CHECK(lam[0] > 0 && lam[1] < 0);
+}
+
 int main(void)
 {
     test_fft();
@@ -627,5 +715,7 @@ int main(void)
     test_etol();
     test_tangent();
     test_tangent_modes();
+    test_lowest_mode_dense();
+    test_lowest_mode_flat();
     return TEST_REPORT();
 }

@@ -8,7 +8,8 @@
    3. the time-left estimate: predicted remaining evaluations at 25% and 50% of an L-BFGS run
       against the evaluations it then took.
    4. the paper-size slab of scenes/nh_crease.scene: its first stage, cost per evaluation.
-   Usage: validate_static [1][2][3][4] (default 123; 2L / 2D: the ramp with L-BFGS / damped only) */
+   5. the flat slab's linear threshold (lowest stiffness eigenvalue through zero) against Biot's.
+   Usage: validate_static [1][2][3][4][5] (default 1235; 2L / 2D: the ramp with L-BFGS / damped only) */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "../lce.h"
@@ -232,12 +233,69 @@ static void paper(void)
     lce_fem_free(&fem);
 }
 
+/* 5. the linear threshold of the flat NH-spont slab (plane strain, Lx = t, n0 = x, B = 100 mu):
+   the lambda_s where the lowest stiffness eigenvalue of the homogeneous state (lce_fem_lowest_mode)
+   crosses zero, by regula falsi (Illinois), on meshes h = t/24, t/48, t/96. The slab's modes of
+   wavelength t/m, m >= 2, hardly feel the clamp (e^-4pi), so as h -> 0 the threshold tends to
+   Biot's half-space value 2.2428 (lce-stab --law nh-spont --find lambda-s), from above: the mesh
+   stiffens the short waves. */
+static double flat_lowest(int nz, double ls, double *mode, long *ev)
+{
+    lce_fem_t fem;
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1 / (nz - 1), 0.1, nz - 1, 1, nz);
+    lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT);
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_fem_stats_t st;
+    lce_fem_stability_t s;
+    m.bulk = 100; m.lambda_s = ls; m.n0[0] = 1; m.n0[1] = m.n0[2] = 0;
+    if (lce_fem_create(&fem, &o) != LCE_OK) return NAN;
+    so.ftol = 1e-10; so.max_steps = 2000;
+    lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, NULL);
+    lce_fem_lowest_mode(&fem, &m, NULL, 1e-4, 2000, mode, &s);
+    *ev += s.evals;
+    lce_fem_free(&fem);
+    return s.lambda;
+}
+static void threshold(void)
+{
+    int meshes[3] = {25, 49, 97}, q;
+    double th[3];
+    printf("\n5. linear threshold of the flat NH-spont slab (plane strain, Lx = t), lambda_s where the lowest\n"
+           "   stiffness eigenvalue crosses zero; Biot (half-space, B = 100 mu): 2.2428\n");
+    for (q = 0; q < 3; q++) {
+        int nz = meshes[q], it, side = 0;
+        long ev = 0;
+        double a = 2.1, b = 2.7, fa, fb, c = 0, fc, t0 = now_s();
+        double *mode = (double *)calloc(3 * (size_t)nz * nz, sizeof(double));
+        fa = flat_lowest(nz, a, NULL, &ev); fb = flat_lowest(nz, b, NULL, &ev);
+        if (!(fa > 0 && fb < 0)) { printf("   nz %d: no sign change on [%.2f, %.2f] (%g, %g)\n", nz, a, b, fa, fb); free(mode); continue; }
+        for (it = 0; it < 40 && b - a > 1e-5; it++) {   /* Illinois regula falsi */
+            c = (a * fb - b * fa) / (fb - fa);
+            fc = flat_lowest(nz, c, mode, &ev);
+            if (fc > 0) { a = c; fa = fc; if (side == 1) fb /= 2; side = 1; }
+            else { b = c; fb = fc; if (side == -1) fa /= 2; side = -1; }
+            if (fabs(fc) < 1e-5) break;   /* lambda in mu/t^2: ~3e-7 in lambda_s */
+        }
+        th[q] = c;
+        printf("   h = t/%-3d (%3d x 1 x %3d nodes): threshold %.5f  (%d steps, %ld evaluations, %.1f s)\n",
+               nz - 1, nz - 1, nz, c, it, ev, now_s() - t0);
+        fflush(stdout);
+        free(mode);
+    }
+    for (q = 2; q < 3; q++) {
+        double d1 = th[q - 2] - th[q - 1], d2 = th[q - 1] - th[q], p = d1 > 0 && d2 > 0 ? log(d1 / d2) / log(2.0) : NAN;
+        printf("   from t/%d, t/%d, t/%d: observed order %.2f, Richardson limit %.4f\n", meshes[q - 2] - 1, meshes[q - 1] - 1,
+               meshes[q] - 1, p, p > 0 ? th[q] - d2 / (pow(2.0, p) - 1) : NAN);
+    }
+}
+
 int main(int argc, char **argv)
 {
-    const char *w = argc > 1 ? argv[1] : "123";
+    const char *w = argc > 1 ? argv[1] : "1235";
     if (strchr(w, '3')) eta();
     if (strchr(w, '2')) ramp(strchr(w, 'D') ? 1 : 0, strchr(w, 'L') ? 0 : 1);  /* 2L: L-BFGS only, 2D: damped only */
     if (strchr(w, '1')) relaxed();
     if (strchr(w, '4')) paper();
+    if (strchr(w, '5')) threshold();
     return 0;
 }
