@@ -1,4 +1,4 @@
-/* lce.h - v0.8.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.9.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -103,6 +103,8 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.9.0  Stability of an equilibrium: lce_fem_lowest_mode (LOBPCG on K x = lambda M x, K v by
+            force differences): a saddle that a static solve converged onto is seen.
      0.8.0  Mesh sequencing: lce_fem_interpolate (a state carried to another mesh of the slab),
             lce_fem_checkpoint_mesh.
      0.7.0  The smooth law's fit samples the soft valley (extra_soft) and no longer depends on a
@@ -138,9 +140,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 8
+#define LCE_VERSION_MINOR 9
 #define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.8.0"
+#define LCE_VERSION_STRING "0.9.0"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -9309,7 +9311,13 @@ done:
    the lowest eigenvalue from above, so a negative lambda proves a saddle whatever the
    convergence; a positive one is the lowest eigenvalue if the start had a component along its
    mode (a random start has, with probability one). Some eigenvalue lies within the residual
-   bound |r|_M^-1 of lambda (and within bound^2 / gap of it). */
+   bound |r|_M^-1 of lambda (and within bound^2 / gap of it).
+   COST (measured, docs/VALIDATION.md). Against the dense Hessian of a 36-node slab: equal to
+   3e-10 relative with each preconditioner. The flat NH-spont slab 24 x 1 x 25: 165-650
+   evaluations at tol 1e-2. A relaxed-law cell near its onset (23 x 47 x 16, f = 0.970, 0.972):
+   ~4100 iterations, 8300 evaluations, about a stage's solve: the NH-tangent model P is far from
+   the soft relaxed K, and the soft modes cluster; P built from the law's own tangent at the
+   state's mean F took 8403 evaluations against 7043 (not kept). */
 static lce_result lce__fst_hess_vec(lce_fem_t *fem, const lce_material_t *m, const double *v, double *Kv,
                                     double *xt, double *gt, double hmin, long *evals)
 {

@@ -75,6 +75,7 @@ typedef struct cell_params {
     double f_from, f_step;       /* onset ramp */
     double threshold;            /* onset: amplitude/t above which the surface is patterned */
     const char *onset_csv;
+    const char *onset_run;       /* --onset-run: collect this finished f-ramp run's summary */
     int quiet;
 } cell_params;
 
@@ -108,6 +109,7 @@ static const cell_opt cell_opts[] = {
     {"--f-step", "DF", "0.01", "onset: f increment between equilibrated stages, in (0, 0.5]"},
     {"--threshold", "A", "0.02", "onset: amplitude/t that counts as patterned, > 0"},
     {"--onset-csv", "FILE", "<prefix>_onset_f.csv", "onset: where --collect writes f,direction,amplitude_over_t,E_over_E0"},
+    {"--onset-run", "SUMMARY", "(the onset scene's)", "onset, --collect: collect this finished f-ramp run (its <out>_summary.txt; any ramp, e.g. a finer f step) instead of the onset scene's"},
     {"-q", NULL, "", "quiet: only errors and the result lines"},
     {"-h", NULL, "", "this help"},
     {NULL, NULL, NULL, NULL}};
@@ -196,6 +198,7 @@ static int cell_parse_args(cell_params *P, int argc, char **argv)
         else if (!strcmp(a, "--f-step")) { CELL_NUM(1e-6, 0.5, P->f_step); }
         else if (!strcmp(a, "--threshold")) { CELL_NUM(1e-9, 1e3, P->threshold); }
         else if (!strcmp(a, "--onset-csv")) P->onset_csv = v;
+        else if (!strcmp(a, "--onset-run")) P->onset_run = v;
 #undef CELL_NUM
     }
     if (P->plot_cells) {
@@ -210,7 +213,8 @@ static int cell_parse_args(cell_params *P, int argc, char **argv)
     }
     if ((P->lx > 0) != (P->ly > 0)) { fprintf(stderr, "lce-cell: give both --lx and --ly\n"); return CELL_EUSAGE; }
     if ((P->lx > 0) && !P->onset) { fprintf(stderr, "lce-cell: --lx/--ly are for --onset\n"); return CELL_EUSAGE; }
-    if (!(P->lx > 0) && !(P->a1 > 0) && !P->from_summary && !P->from_height) {
+    if (P->onset_run && !P->onset) { fprintf(stderr, "lce-cell: --onset-run is for --onset\n"); return CELL_EUSAGE; }
+    if (!(P->lx > 0) && !(P->a1 > 0) && !P->from_summary && !P->from_height && !P->onset_run) {
         fprintf(stderr, "lce-cell: the search needs an estimate: -a A1 -b A2, --from-summary or --from-height\n"); return CELL_EUSAGE;
     }
     if (strlen(P->prefix) > 900) { fprintf(stderr, "lce-cell: --prefix too long\n"); return CELL_EUSAGE; }
@@ -1340,6 +1344,13 @@ static int cell_onset(cell_state *S)
     const char *extra[2 * 7];
     int rc, st;
     cell_summary sm;
+    if (P->onset_run) {   /* a ramp run elsewhere (another step, another range): collect it as it is */
+        if (P->mode != 3) { fprintf(stderr, "lce-cell: --onset-run is for --collect\n"); return CELL_EUSAGE; }
+        memset(&J, 0, sizeof J);
+        snprintf(J.summary, sizeof J.summary, "%s", P->onset_run);
+        snprintf(J.scene, sizeof J.scene, "%s", P->onset_run);
+        return cell_onset_collect(S, &J);
+    }
     if (P->lx > 0) { S->a1s = P->lx; S->a2s = P->ly; }
     else {
         if ((rc = cell_state_build(S))) return rc;

@@ -272,6 +272,18 @@ static void test_search(void)
         CHECK(sc && strstr(sc, "Lx = 0.09\n") && strstr(sc, "Ly = 0.15\n"));
         free(sc);
     }
+    /* --onset-run: a finished ramp run collected as it is (here the onset scene's own): the same rows */
+    snprintf(prefix, sizeof prefix, "%s/o/e", g_dir);
+    rc = run_cell("--onset", "--collect", "-q", "--onset-run", path_in("o/c_onset_summary.txt"), "--prefix", prefix, base, (char *)NULL);
+    CHECK(rc == 0);
+    {
+        char *a = cell_read_text(path_in("o/c_onset_f.csv"), NULL), *b = cell_read_text(path_in("o/e_onset_f.csv"), NULL);
+        CHECK(a && b && !strcmp(a, b));
+        free(a); free(b);
+    }
+    CHECK(run_cell("--onset", "--plan", "-q", "--onset-run", path_in("o/c_onset_summary.txt"), "--prefix", prefix, base, (char *)NULL) == 2);
+    CHECK(run_cell("--collect", "-q", "--onset-run", path_in("o/c_onset_summary.txt"), "--prefix", prefix, base, (char *)NULL) == 2);
+    snprintf(prefix, sizeof prefix, "%s/o/c", g_dir);
     /* a stale summary (another mesh) is refused */
     put("o/c_x+0_y+0_summary.txt", "mesh: 0.1 x 0.1 x 0.05, 3 x 3 x 5 nodes\nenergy per reference volume: 1\nstages: 1\n", 0);
     rc = run_cell("--collect", "-q", "-a", "0.075", "-b", "0.156", "--prefix", prefix, "--fem", fem, base, (char *)NULL);
