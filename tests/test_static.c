@@ -343,6 +343,17 @@ static void test_threads(void)
     lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, &e2);
     CHECK(e1 == e2 && e1 >= 40);
     CHECK(memcmp(u1, fem.u, 3 * fem.nnodes * sizeof(double)) == 0);
+    {   /* the stability check too: the same eigenvalue and mode, bitwise, for 1 and 2 threads */
+        lce_fem_stability_t s1, s2;
+        double *m1 = (double *)calloc(3 * fem.nnodes, sizeof(double)), *m2 = (double *)calloc(3 * fem.nnodes, sizeof(double));
+        omp_set_num_threads(1);
+        CHECK(lce_fem_lowest_mode(&fem, &m, NULL, 1e-2, 40, m1, &s1) == LCE_OK);
+        omp_set_num_threads(2);
+        CHECK(lce_fem_lowest_mode(&fem, &m, NULL, 1e-2, 40, m2, &s2) == LCE_OK);
+        CHECK(s1.lambda == s2.lambda && s1.evals == s2.evals && s1.iters == s2.iters);
+        CHECK(memcmp(m1, m2, 3 * fem.nnodes * sizeof(double)) == 0);
+        free(m1); free(m2);
+    }
     omp_set_num_threads(nt);
     free(u0); free(u1);
     lce_fem_free(&fem);
