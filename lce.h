@@ -9309,9 +9309,10 @@ done:
    the element stiffness. K x, K w, K p are carried along by the same linear combinations, and
    K x is recomputed every 20 iterations against drift. The Rayleigh quotient of any x bounds
    the lowest eigenvalue from above, so a negative lambda proves a saddle whatever the
-   convergence; a positive one is the lowest eigenvalue if the start had a component along its
-   mode (a random start has, with probability one). Some eigenvalue lies within the residual
-   bound |r|_M^-1 of lambda (and within bound^2 / gap of it).
+   convergence. A positive one is evidence, not proof, of a minimum: some eigenvalue lies within
+   the residual bound |r|_M^-1 of lambda (and within bound^2 / gap of it), in practice the lowest
+   from a random start, but the iteration may meet tol near a higher one while the lowest mode's
+   component is still small.
    COST (measured, docs/VALIDATION.md). Against the dense Hessian of a 36-node slab: equal to
    3e-10 relative with each preconditioner. The flat NH-spont slab 24 x 1 x 25: 165-650
    evaluations at tol 1e-2. A relaxed-law cell near its onset (23 x 47 x 16, f = 0.970, 0.972):

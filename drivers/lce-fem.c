@@ -84,8 +84,8 @@ typedef struct stage_rec {
 #define EXTRA_HEAD 8
 
 #ifndef EIG_ITERS
-/* LOBPCG iterations of the stability check (lce_fem_lowest_mode): ~70-300 on NH slabs, ~3500 on
-   a relaxed-law cell near its onset (docs/VALIDATION.md) */
+/* LOBPCG iterations of the stability check (lce_fem_lowest_mode): 80-320 on flat NH slabs, ~4100
+   on a relaxed-law cell near its onset (docs/VALIDATION.md) */
 #define EIG_ITERS 5000
 #endif
 
@@ -702,17 +702,20 @@ static int run_stages(run *R, int mid)
             lce_result q;
             memset(R->mode, 0, 3 * (size_t)R->fem.nnodes * sizeof(double));  /* deterministic start */
             q = lce_fem_lowest_mode(&R->fem, &R->mat, NULL, 1e-2, EIG_ITERS, R->mode, &stab);
-            if (q != LCE_OK) { cli_err("stage %d: the stability check failed: %s", s + 1, lce_result_string(q)); return CLI_FAIL; }
-            stab_done = 1;
-            if (!(stab.lambda < 0) && !stab.converged)
+            if (q == LCE_ERR_NOMEM) { cli_err("out of memory (stability check)"); return CLI_FAIL; }
+            if (q != LCE_OK)   /* a difference quotient hit an inverted element: the stage stands */
+                fprintf(stderr, "lce-fem: stage %d (%s = %.4f): stability check skipped: %s (element %ld, J = %.3g)\n", s + 1,
+                        param_name(R), R->params[s], lce_result_string(q), R->fem.fail.tet, R->fem.fail.J);
+            stab_done = q == LCE_OK;
+            if (stab_done && !(stab.lambda < 0) && !stab.converged)
                 fprintf(stderr, "lce-fem: stage %d (%s = %.4f): the stability check stopped unconverged after %d iterations "
                                 "(lowest eigenvalue <= %.4g mu/t^2, bound %.2g): the state may still be a saddle\n",
                         s + 1, param_name(R), R->params[s], stab.iters, stab.lambda, stab.bound);
-            if (stab.lambda < 0)
+            if (stab_done && stab.lambda < 0)
                 fprintf(stderr, "lce-fem: stage %d (%s = %.4f): the equilibrium is a saddle (lowest stiffness eigenvalue %.4g mu/t^2)%s\n",
                         s + 1, param_name(R), R->params[s], stab.lambda,
                         R->sc.saddle_escape > 0 && nesc < 3 && r == LCE_OK ? "; pushing along its mode and solving again" : "");
-            if (stab.lambda < 0 && R->sc.saddle_escape > 0 && nesc < 3 && r == LCE_OK) {
+            if (stab_done && stab.lambda < 0 && R->sc.saddle_escape > 0 && nesc < 3 && r == LCE_OK) {
                 long a, i;
                 for (a = 0; a < R->fem.nnodes; a++)
                     for (i = 3 * a; i < 3 * a + 3; i++) R->fem.u[i] += R->sc.saddle_escape * R->fem.h[2] * R->mode[i];
@@ -740,11 +743,11 @@ static int run_stages(run *R, int mid)
             if (R->sc.precond && R->sc.tangent_modes == 1) snprintf(pre, sizeof pre, " precond=tangent");
             else if (R->sc.precond && R->sc.tangent_modes == 0) snprintf(pre, sizeof pre, " precond=tangent modes=all");
             else if (R->sc.precond) snprintf(pre, sizeof pre, " precond=tangent modes=%d", R->sc.tangent_modes);
-            char stb[112] = "";
+            char stb[112] = "", esc[16] = "";
+            if (nesc) snprintf(esc, sizeof esc, " escaped=%d", nesc);
             if (stab_done)
                 snprintf(stb, sizeof stb, " lowest_eig=%.6e bound=%.1e eig_evals=%ld%s%s", stab.lambda, stab.bound, stab.evals,
-                         stab.converged ? "" : " eig_unconverged",
-                         nesc ? (nesc == 1 ? " escaped=1" : nesc == 2 ? " escaped=2" : " escaped=3") : "");
+                         stab.converged ? "" : " eig_unconverged", esc);
             fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld evals=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs%s%s\n",
                     s + 1, param_name(R), R->params[s], choice_name(ch_solver, R->method),
                     r != LCE_OK ? "NOT-CONVERGED" : st.converged == 2 ? "converged-energy" : "converged", R->fem.steps,
