@@ -9447,11 +9447,11 @@ LCEDEF lce_result lce_fem_lowest_mode(lce_fem_t *fem, const lce_material_t *m, c
         double A[9], B[9], y[3], lnew, c, nw;
         int nb;
         lam = lce__fst_dot(x, Kx, n3);
-        bound = 0;
+        bound = 0;   /* x, w, p and the forces vanish on clamped nodes, so r does too */
         for (a = 0; a < nn; a++) {
-            double q = lce_fem_node_fixed(fem, a) ? 0.0 : 1.0 / mass[a];
+            double q = 1.0 / mass[a];
             for (i = 3 * a; i < 3 * a + 3; i++) {
-                t[i] = lce_fem_node_fixed(fem, a) ? 0.0 : Kx[i] - lam * mass[a] * x[i];
+                t[i] = Kx[i] - lam * mass[a] * x[i];
                 bound += q * t[i] * t[i];
             }
         }
@@ -9480,13 +9480,8 @@ LCEDEF lce_result lce_fem_lowest_mode(lce_fem_t *fem, const lce_material_t *m, c
             nb = 3;
             if (!lce__fst_pencil_lowest(3, A, B, y, &lnew)) nb = 2;
         }
-        if (nb == 2) {
-            double A2[9] = {0}, B2[9] = {0};
-            A2[0] = A[0]; A2[1] = A[1]; A2[3] = A[3]; A2[4] = A[4];
-            B2[0] = B2[4] = 1;
-            if (!lce__fst_pencil_lowest(2, A2, B2, y, &lnew)) { res.converged = 1; break; }
-            y[2] = 0;
-        }
+        /* without p (or with p nearly dependent on w): the leading 2 x 2 of the same A, B */
+        if (nb == 2 && !lce__fst_pencil_lowest(2, A, B, y, &lnew)) { res.converged = 1; break; }
         /* p <- y1 w + y2 p, x <- y0 x + p (with their K images), then M-orthonormalise */
         for (i = 0; i < n3; i++) {
             double pn = y[1] * w[i] + (nb == 3 ? y[2] * p[i] : 0.0);

@@ -617,6 +617,13 @@ static int resume_from(run *R, int *mid)
     return CLI_OK;
 }
 
+/* the stage's step budget counts from its start: a resumed stage, or one solved again after a
+   saddle escape, keeps what is left */
+static long stage_budget(const run *R)
+{
+    return R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
+}
+
 /* run the stages from R->stage; CLI_OK, or an exit status after a message */
 static int run_stages(run *R, int mid)
 {
@@ -655,10 +662,9 @@ static int run_stages(run *R, int mid)
                         : (amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold || R->fem.contact > 0 || R->sc.precond) ? LCE_FEM_STATIC
                                                                                                     : LCE_FEM_DAMPED;
         }
-        /* the stage's step budget counts from its start: a resumed stage keeps what is left */
         R->solve.method = (lce_fem_method)R->method;
         R->solve.tangent = !R->sc.precond ? 0 : R->sc.tangent_modes > 0 ? R->sc.tangent_modes : -1;
-        R->solve.max_steps = R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
+        R->solve.max_steps = stage_budget(R);
         mid = 0;
         nesc = 0; stab_done = 0;
     solve_stage:
@@ -721,7 +727,7 @@ static int run_stages(run *R, int mid)
                     for (i = 3 * a; i < 3 * a + 3; i++) R->fem.u[i] += R->sc.saddle_escape * R->fem.h[2] * R->mode[i];
                 if (R->fem.static_state) lce_fem_static_reset(R->fem.static_state);
                 memset(R->fem.v, 0, 3 * (size_t)R->fem.nnodes * sizeof(double));
-                R->solve.max_steps = R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
+                R->solve.max_steps = stage_budget(R);
                 nesc++;
                 goto solve_stage;
             }

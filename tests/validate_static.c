@@ -268,6 +268,7 @@ static void threshold(void)
         double a = 2.1, b = 2.7, fa, fb, c = 0, fc, t0 = now_s();
         double *mode = (double *)calloc(3 * (size_t)nz * nz, sizeof(double));
         fa = flat_lowest(nz, a, NULL, &ev); fb = flat_lowest(nz, b, NULL, &ev);
+        th[q] = NAN;
         if (!(fa > 0 && fb < 0)) { printf("   nz %d: no sign change on [%.2f, %.2f] (%g, %g)\n", nz, a, b, fa, fb); free(mode); continue; }
         for (it = 0; it < 40 && b - a > 1e-5; it++) {   /* Illinois regula falsi */
             c = (a * fb - b * fa) / (fb - fa);
@@ -282,10 +283,10 @@ static void threshold(void)
         fflush(stdout);
         free(mode);
     }
-    for (q = 2; q < 3; q++) {
-        double d1 = th[q - 2] - th[q - 1], d2 = th[q - 1] - th[q], p = d1 > 0 && d2 > 0 ? log(d1 / d2) / log(2.0) : NAN;
-        printf("   from t/%d, t/%d, t/%d: observed order %.2f, Richardson limit %.4f\n", meshes[q - 2] - 1, meshes[q - 1] - 1,
-               meshes[q] - 1, p, p > 0 ? th[q] - d2 / (pow(2.0, p) - 1) : NAN);
+    {   /* the meshes halve h: order and limit from the three */
+        double d1 = th[0] - th[1], d2 = th[1] - th[2], p = d1 > 0 && d2 > 0 ? log(d1 / d2) / log(2.0) : NAN;
+        printf("   from t/%d, t/%d, t/%d: observed order %.2f, Richardson limit %.4f\n", meshes[0] - 1, meshes[1] - 1,
+               meshes[2] - 1, p, p > 0 ? th[2] - d2 / (pow(2.0, p) - 1) : NAN);
     }
 }
 
