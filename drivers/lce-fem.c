@@ -624,6 +624,23 @@ static long stage_budget(const run *R)
     return R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
 }
 
+/* the strongest surface wave of the stability check's mode (R->mode): the Fourier mode of its
+   top nodes' vertical displacements, which tells which wave of the cell is soft */
+static lce_result mode_wave(const run *R, lce_fem_mode_t *w)
+{
+    const long n = (long)R->fem.nx * R->fem.ny, top = n * (R->fem.nz - 1);
+    double *hz = (double *)malloc((size_t)n * sizeof(double));
+    lce_fem_pattern_t pat;
+    lce_result r;
+    long a;
+    if (!hz) return LCE_ERR_NOMEM;
+    for (a = 0; a < n; a++) hz[a] = R->mode[3 * (top + a) + 2];
+    r = lce_fem_pattern(&pat, hz, R->fem.nx, R->fem.ny, R->fem.L[0], R->fem.L[1], R->mat.n0);
+    free(hz);
+    *w = pat.mode[0];
+    return r;
+}
+
 /* run the stages from R->stage; CLI_OK, or an exit status after a message */
 static int run_stages(run *R, int mid)
 {
@@ -633,6 +650,7 @@ static int run_stages(run *R, int mid)
     for (s = R->stage; s < R->nstages; s++) {
         lce_fem_stats_t st;
         lce_fem_stability_t stab;
+        lce_fem_mode_t eig_wave;
         double t0 = now_s(), ampt;
         int nesc, stab_done;
         R->stage = s;
@@ -713,13 +731,15 @@ static int run_stages(run *R, int mid)
                 fprintf(stderr, "lce-fem: stage %d (%s = %.4f): stability check skipped: %s (element %ld, J = %.3g)\n", s + 1,
                         param_name(R), R->params[s], lce_result_string(q), R->fem.fail.tet, R->fem.fail.J);
             stab_done = q == LCE_OK;
+            if (stab_done && mode_wave(R, &eig_wave) != LCE_OK) { cli_err("out of memory (surface pattern)"); return CLI_FAIL; }
             if (stab_done && !(stab.lambda < 0) && !stab.converged)
                 fprintf(stderr, "lce-fem: stage %d (%s = %.4f): the stability check stopped unconverged after %d iterations "
                                 "(lowest eigenvalue <= %.4g mu/t^2, bound %.2g): the state may still be a saddle\n",
                         s + 1, param_name(R), R->params[s], stab.iters, stab.lambda, stab.bound);
             if (stab_done && stab.lambda < 0)
-                fprintf(stderr, "lce-fem: stage %d (%s = %.4f): the equilibrium is a saddle (lowest stiffness eigenvalue %.4g mu/t^2)%s\n",
-                        s + 1, param_name(R), R->params[s], stab.lambda,
+                fprintf(stderr, "lce-fem: stage %d (%s = %.4f): the equilibrium is a saddle (lowest stiffness eigenvalue %.4g mu/t^2, "
+                                "its surface wave (%d,%d) at %.1f deg to n0)%s\n",
+                        s + 1, param_name(R), R->params[s], stab.lambda, eig_wave.mx, eig_wave.my, eig_wave.angle,
                         R->sc.saddle_escape > 0 && nesc < 3 && r == LCE_OK ? "; pushing along its mode and solving again" : "");
             if (stab_done && stab.lambda < 0 && R->sc.saddle_escape > 0 && nesc < 3 && r == LCE_OK) {
                 long a, i;
@@ -749,11 +769,11 @@ static int run_stages(run *R, int mid)
             if (R->sc.precond && R->sc.tangent_modes == 1) snprintf(pre, sizeof pre, " precond=tangent");
             else if (R->sc.precond && R->sc.tangent_modes == 0) snprintf(pre, sizeof pre, " precond=tangent modes=all");
             else if (R->sc.precond) snprintf(pre, sizeof pre, " precond=tangent modes=%d", R->sc.tangent_modes);
-            char stb[112] = "", esc[16] = "";
+            char stb[160] = "", esc[16] = "";
             if (nesc) snprintf(esc, sizeof esc, " escaped=%d", nesc);
             if (stab_done)
-                snprintf(stb, sizeof stb, " lowest_eig=%.6e bound=%.1e eig_evals=%ld%s%s", stab.lambda, stab.bound, stab.evals,
-                         stab.converged ? "" : " eig_unconverged", esc);
+                snprintf(stb, sizeof stb, " lowest_eig=%.6e bound=%.1e eig_evals=%ld eig_wave=(%d,%d) eig_angle=%.1f%s%s", stab.lambda,
+                         stab.bound, stab.evals, eig_wave.mx, eig_wave.my, eig_wave.angle, stab.converged ? "" : " eig_unconverged", esc);
             fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld evals=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs%s%s\n",
                     s + 1, param_name(R), R->params[s], choice_name(ch_solver, R->method),
                     r != LCE_OK ? "NOT-CONVERGED" : st.converged == 2 ? "converged-energy" : "converged", R->fem.steps,

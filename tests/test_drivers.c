@@ -335,6 +335,14 @@ int main(void)
             expect(0, "stage 2 (lambda_s = 2.6000): the equilibrium is a saddle", "$B/lce-fem stab.scene");
             CHECK(drv_has("stab.log", "amp/t=0.000000") && drv_has("stab.log", " lowest_eig=-"));
             CHECK(drv_field("stab.log", "stage 1 ", "lowest_eig=", amp, sizeof amp) && atof(amp) > 0);
+            /* the plane-strain slab is uniform along x, so its eigenmodes are single Fourier
+               waves along x (along n0): the unstable one has wave numbers (m, 0), m >= 1 */
+            {
+                int mxw = 0, myw = -1;
+                CHECK(drv_field("stab.log", "stage 2 ", "eig_wave=", amp, sizeof amp) && sscanf(amp, "(%d,%d)", &mxw, &myw) == 2 &&
+                      mxw >= 1 && myw == 0);
+                CHECK(drv_field("stab.log", "stage 2 ", "eig_angle=", amp, sizeof amp) && atof(amp) == 0);
+            }
             snprintf(text, sizeof text, "%ssaddle_escape = 0.1\nout = stabe\n", st);
             drv_put("stabe.scene", text, -1);
             expect(0, "pushing along its mode and solving again", "$B/lce-fem stabe.scene");
