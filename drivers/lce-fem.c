@@ -774,12 +774,14 @@ static int run_stages(run *R, int mid)
             if (stab_done)
                 snprintf(stb, sizeof stb, " lowest_eig=%.6e bound=%.1e eig_evals=%ld eig_wave=(%d,%d) eig_angle=%.1f%s%s", stab.lambda,
                          stab.bound, stab.evals, eig_wave.mx, eig_wave.my, eig_wave.angle, stab.converged ? "" : " eig_unconverged", esc);
-            fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld evals=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) time=%.1fs%s%s\n",
+            fprintf(R->log, "stage %d %s=%.6f %s %s steps=%ld evals=%ld E/V=%.12e amp/t=%.6f res=%.2e wave: lambda/t=%.3f angle=%.1f deg (%d,%d) "
+                            "time=%.1fs%s%s wave2=(%d,%d) power2/power1=%.4f\n",
                     s + 1, param_name(R), R->params[s], choice_name(ch_solver, R->method),
                     r != LCE_OK ? "NOT-CONVERGED" : st.converged == 2 ? "converged-energy" : "converged", R->fem.steps,
                     R->fem.steps + (R->method == LCE_FEM_STATIC ? 0 : 1), /* the static solver counts evaluations as steps */
                     R->rec[R->nrec - 1].epv, ampt, st.fres, pat.mode[0].wavelength / R->fem.L[2], pat.mode[0].angle,
-                    pat.mode[0].mx, pat.mode[0].my, now_s() - t0, pre, stb);
+                    pat.mode[0].mx, pat.mode[0].my, now_s() - t0, pre, stb, pat.mode[1].mx, pat.mode[1].my,
+                    pat.mode[0].power > 0 ? pat.mode[1].power / pat.mode[0].power : 0.0);
             fflush(R->log);
         }
         if (r == LCE_ERR_NOCONV)

@@ -349,6 +349,8 @@ int main(void)
             CHECK(drv_field("stabe.log", "stage 2 ", "amp/t=", amp, sizeof amp) && atof(amp) > 0.05);
             CHECK(drv_field("stabe.log", "stage 2 ", "lowest_eig=", amp, sizeof amp) && atof(amp) > 0);
             CHECK(drv_has("stabe.log", " escaped=1"));
+            /* the second wave of the height map and its power relative to the first, in [0, 1] */
+            CHECK(drv_field("stabe.log", "stage 2 ", "power2/power1=", amp, sizeof amp) && atof(amp) >= 0 && atof(amp) <= 1);
             scene(1, "s.scene:9: saddle_escape has no effect without stability = 1", "saddle_escape = 0.1\n");
         }
         /* scripts/cell_meshes.sh: the same cell on a finer mesh from its state; whole spacings only */
