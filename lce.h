@@ -103,6 +103,8 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.10.0 The Fourier preconditioner's blocks measured (fourier_measured: the flat slab's
+            stiffness stencil by force differences; exact on the Kuhn split).
      0.9.0  Stability of an equilibrium: lce_fem_lowest_mode (LOBPCG on K x = lambda M x, K v by
             force differences): a saddle that a static solve converged onto is seen.
      0.8.0  Mesh sequencing: lce_fem_interpolate (a state carried to another mesh of the slab),
@@ -140,9 +142,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 9
+#define LCE_VERSION_MINOR 10
 #define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.9.0"
+#define LCE_VERSION_STRING "0.10.0"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -802,6 +804,7 @@ typedef struct lce_fem_solve_options {
                                 For laws with flat directions (relaxed laws at f = 1), where the residual
                                 creeps while the energy no longer moves */
     long ewindow;            /* evaluations of that window, default 500 */
+    int fourier_measured;    /* LCE_FEM_STATIC only: lce_fem_static_options_t fourier_measured; default 0 */
     int tangent;             /* LCE_FEM_STATIC only: precondition by the exact tangent stiffness
                                 (lce_fem_static_options_t precond = 5; not with contact) on the
                                 y-Fourier modes q < tangent (1: the y-invariant fields), -1: on all
@@ -853,6 +856,10 @@ typedef struct lce_fem_static_options {
     int tangent_modes;    /* precond 5 in 3D: the tangent on the y-Fourier modes q < tangent_modes
                              (1, default: the y-invariant fields; <= 0: all ny/2 + 1, no Fourier
                              part), the Fourier preconditioner on the rest (lce.h 8.3b) */
+    int fourier_measured; /* precond 2, 3, 5: the Fourier blocks from the stiffness stencil of the
+                             flat state measured by force differences (1; exact on the Kuhn split,
+                             the mean over node parities on the mirrored one; 16 or 61 force
+                             evaluations per call, counted) or from the analytic model (0, default) */
 } lce_fem_static_options_t;
 
 /* The state of one stage; everything the next iteration reads, so packing it into a checkpoint
@@ -880,6 +887,10 @@ typedef struct lce_fem_static {
     /* Fourier preconditioner (rebuilt at each call, not saved) */
     int fourier;                    /* 1 when in use */
     double C[81];                   /* tangent dP/dF of the preconditioner's law, PSD-projected */
+    double *stencil;                /* fourier_measured: the measured stencil (else NULL) */
+    int sbw;                        /* band width of a mode's real embedding: 11 (model), 17 (measured) */
+    int sdx[5], sdy[5], nsdx, nsdy; /* the stencil's offsets along x, y (on the periodic ring) */
+    int fourier_resume;             /* unpacked: the next call's measured stencil is not counted */
     double *twx, *twy;              /* roots of unity: twx[2 e] = cos(2 pi e / nx), [2 e + 1] = sin */
     double *line;                   /* FFT line buffers, linesz doubles per thread */
     long linesz; int nthr;          /* per-thread buffer size, threads it was made for */
@@ -7489,6 +7500,7 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
         long ev = 0;
         lce_fem_static_options_t so = lce_fem_static_options_default();
         if (o.tangent) { so.precond = 5; so.tangent_modes = o.tangent; }
+        so.fourier_measured = o.fourier_measured;
         if ((r = lce__fem_static_state(fem)) != LCE_OK) return r;
         r = lce_fem_minimize(fem, m, &o, &so, fem->static_state, st, &ev);
         if (st) st->evals = ev;
@@ -7597,6 +7609,9 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
      wall time on the meshes here, applied once per L-BFGS iteration (plus one every 10th
      iteration for the scaling gamma). On the flat slab it is nearly the exact inverse Hessian:
      150 evaluations instead of 5105 (30x1x31), 264 instead of 5114 (30x15x31).
+     fourier_measured = 1: the blocks from the slab's own stiffness at its flat state, measured
+     by force differences (MEASURED below): exact on the Kuhn split, where a noisy flat stage
+     then takes ~22 evaluations instead of ~460.
      precond = 1: the lumped nodal stiffness diagonal D_a = sum V0 (B + 4 mu_eff/3) |grad N_a|^2
      (measured no better than the identity, precond = 0, on these uniform meshes).
    WHERE IT DOES NOT HELP. A creased state: near the fold the elements are rotated and strained
@@ -7681,7 +7696,7 @@ LCEDEF void lce_fem_static_reset(lce_fem_static_t *st)
     st->nsamp = 0; st->samp_stride = 1;
     st->best_fres = -1;
     st->e_mark = 0; st->ev_mark = -1;
-    st->tan_resume = 0;
+    st->tan_resume = 0; st->fourier_resume = 0;
     if (st->d) memset(st->d, 0, st->n3 * sizeof(double));
 }
 
@@ -7691,7 +7706,7 @@ LCEDEF void lce_fem_static_free(lce_fem_static_t *st)
     LCE_FREE(st->g); LCE_FREE(st->d); LCE_FREE(st->S); LCE_FREE(st->Y); LCE_FREE(st->rho);
     LCE_FREE(st->dinv); LCE_FREE(st->xt); LCE_FREE(st->gt); LCE_FREE(st->work);
     LCE_FREE(st->twx); LCE_FREE(st->twy); LCE_FREE(st->hre); LCE_FREE(st->him); LCE_FREE(st->line); LCE_FREE(st->blue[0]); LCE_FREE(st->blue[1]);
-    LCE_FREE(st->band); LCE_FREE(st->rhs); LCE_FREE(st->T); LCE_FREE(st->factors);
+    LCE_FREE(st->band); LCE_FREE(st->rhs); LCE_FREE(st->stencil); LCE_FREE(st->T); LCE_FREE(st->factors);
     LCE_FREE(st->tanpos); LCE_FREE(st->tanL); LCE_FREE(st->tanx); LCE_FREE(st->tanw); LCE_FREE(st->tanu); LCE_FREE(st->tantw);
     memset(st, 0, sizeof *st);
 }
@@ -7771,7 +7786,9 @@ static void lce__fst_precond(const lce_fem_t *fem, const lce_material_t *m, int 
 static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L, int nzf);
 static double *lce__fst_blue_make(long n);
 static long lce__fst_maxprime(long n);
-static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, const lce_fem_t *fem, const lce_material_t *m)
+static lce_result lce__fst_stencil(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals);
+static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, int measured,
+                                         long *evals)
 {
     long nx = fem->nx, ny = fem->ny, i, p;
     int a, b, k;
@@ -7793,7 +7810,7 @@ static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, const lce_fem_t *
         st->line = (double *)LCE_MALLOC((size_t)st->linesz * st->nthr * sizeof(double));
         st->hre = (double *)LCE_MALLOC(2 * st->n3 * sizeof(double));
         st->him = (double *)LCE_MALLOC(2 * st->n3 * sizeof(double));
-        st->band = (double *)LCE_MALLOC(6 * (size_t)fem->nz * 12 * sizeof(double));
+        st->band = (double *)LCE_MALLOC(6 * (size_t)fem->nz * 18 * sizeof(double));
         st->rhs = (double *)LCE_MALLOC(6 * (size_t)fem->nz * sizeof(double));
         if (!st->twx || !st->twy || !st->line || !st->hre || !st->him || !st->band || !st->rhs) return LCE_ERR_NOMEM;
     }
@@ -7866,16 +7883,23 @@ static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, const lce_fem_t *
             st->C[9 * a + b] = sum;
         }
     }
+    st->sbw = 11;
+    LCE_FREE(st->stencil); st->stencil = NULL;
+    if (measured) {
+        lce_result rs = lce__fst_stencil(st, fem, &mp, evals);
+        if (rs != LCE_OK) return rs;
+        st->sbw = 17;
+    }
     {
         /* factor every mode once (if the factors fit in 2^27 doubles, else per application) */
         int nzf = fem->nz - 1 - fem->clamp_top;
-        double sz = (double)nx * ny * 6 * nzf * 12;
+        double sz = (double)nx * ny * 6 * nzf * (st->sbw + 1);
         long qq, pp;
         LCE_FREE(st->factors); st->factors = NULL;
         if (sz < 134217728.0) st->factors = (double *)LCE_MALLOC((size_t)sz * sizeof(double));
         if (st->factors)
             for (qq = 0; qq < ny; qq++) for (pp = 0; pp <= nx / 2; pp++) {  /* the half the apply uses */
-                double *L = st->factors + (size_t)(pp + nx * qq) * 6 * nzf * 12;
+                double *L = st->factors + (size_t)(pp + nx * qq) * 6 * nzf * (st->sbw + 1);
                 if (!lce__fst_mode_factor(st, fem, pp, qq, L, nzf)) L[0] = -1;
             }
     }
@@ -7928,9 +7952,12 @@ static int lce__band_cholesky_c(double *L, long N, long bw)
 }
 
 /* solve one mode (p, q): rhs (6 nzf, interleaved re/im per node) overwritten by the solution */
+static int lce__fst_mode_factor_measured(const lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L,
+                                         int nzf);
 static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L, int nzf)
 {
     const int bw = 11, N = 6 * nzf;
+    if (st->stencil) return lce__fst_mode_factor_measured(st, fem, p, q, L, nzf);
     double dre[2], dim[2], hz = fem->h[2], wgt = 0.5 * fem->h[0] * fem->h[1] * fem->h[2];
     int e, qq, a, b, i, kk, J, Lq;
     if (fem->nx > 1) {  /* (e^{i theta} - 1)/h, theta = 2 pi p / nx */
@@ -7985,9 +8012,147 @@ static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long
     return lce__band_cholesky(L, N, bw);
 }
 
-static void lce__fst_mode_solve(const double *L, double *x, int nzf)
+/* FOURIER BLOCKS, MEASURED (fourier_measured = 1). The analytic blocks above model the tets by
+   a prism (in-plane differences at both end nodes, weight 1/2) and the bulk term per element;
+   mesh-scale fields (the noise a ramp adds at each stage) are far from that model, and on a flat
+   stage they take ~400 evaluations on either split. The measured blocks take the slab's own
+   stiffness instead: K = -df/du at the homogeneous flat state x = F0 X, F0 = I + gamma z (x) z
+   with P(F0) z = 0 (lce_stab_base_state of the preconditioner's law; Fbar when Fbar != I or the
+   base state fails), by forward differences (step 1e-7 min h) of lce_fem_forces: every element,
+   the nodal bulk term and its element fraction exactly as the forces have them. A node's force
+   depends on the nodes within two cells, so a unit displacement of node (px, py, k) along c,
+   read at the nodes (px + dx, py + dy, k + dk), |dx|, |dy|, |dk| <= 2 (on the periodic ring),
+   is one column of the stencil; layers 5 apart are perturbed together: 15 evaluations plus the
+   base one. On the Kuhn split every cell is the same, the stencil is translation invariant and
+   the block of mode (p, q), K^[k][k'] = sum_d R_d e^{-i theta . d}, is the exact K of that mode:
+   a flat stage converges in a few iterations. The mirrored split repeats every second cell, so
+   its K couples mode k to k + pi along x and y; the blocks are then the stencil averaged over the
+   four node parities (61 evaluations; 31 in plane strain), a preconditioner rather than K^-1 (period-2 blocks would be
+   exact for even nx, ny; the paper's 151 is odd). Coupling reaches two layers in z (the nodal J),
+   so the band is 17 wide in the real embedding (11 for the model). A mode that is not positive
+   definite (the flat state past its instability) gets the shift s I, s = 1e-2 max K_ii doubled
+   until its Cholesky factorisation succeeds (starting at 1e-6 max K_ii, the barely definite
+   unstable modes made creased stages with precond = 5 3-5x dearer: 5709-7784 evaluations against
+   1415-1417, 30 x 15 x 31, Kuhn). Where it wins and where not (docs/VALIDATION.md, "measured
+   Fourier blocks", 30 x 15 x 31, noise 0.03 h): a flat stage on the Kuhn split 22 evaluations
+   against ~460 with the model; on the mirrored split ~135 against ~370 when prestressed
+   (lambda_s >= 1.1), but 1977 against 395 at lambda_s = 1, where the parities' mean misses
+   the coupling the model's averaging keeps: there the model stays the better choice. */
+static lce_result lce__fst_stencil(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
-    const int bw = 11, N = 6 * nzf;
+    const long nn = fem->nnodes, n3 = 3 * nn, nxy = (long)fem->nx * fem->ny;
+    const int nx = fem->nx, ny = fem->ny, nzf = fem->nz - 1 - fem->clamp_top;
+    /* node parities of the mirrored split: 2 along each axis with more than one node */
+    const int nparx = fem->split == LCE_FEM_SPLIT_KUHN || fem->nx == 1 ? 1 : 2;
+    const int npary = fem->split == LCE_FEM_SPLIT_KUHN || fem->ny == 1 ? 1 : 2, npar = nparx * npary;
+    double F0[9], gamma, E, eps, *u = NULL, *f0 = NULL, *f1 = NULL;
+    long a, i, ns;
+    int k, c, cz, dk, ix, iy, par, q, r, isI = 1;
+    lce_result res = LCE_OK;
+    eps = 1e-7 * (fem->h[0] < fem->h[2] ? (fem->h[1] < fem->h[0] ? fem->h[1] : fem->h[0]) : fem->h[2]);
+    st->nsdx = st->nsdy = 0;
+    for (i = 0; i < nx; i++) if ((i < nx - i ? i : nx - i) <= 2) st->sdx[st->nsdx++] = (int)i;
+    for (i = 0; i < ny; i++) if ((i < ny - i ? i : ny - i) <= 2) st->sdy[st->nsdy++] = (int)i;
+    memcpy(F0, fem->Fbar, sizeof F0);
+    for (i = 0; i < 9; i++) if (F0[i] != (i % 4 == 0 ? 1.0 : 0.0)) isI = 0;
+    if (isI && m->bulk > 0 && lce_stab_base_state(m, &gamma, NULL) == LCE_OK) F0[8] += gamma;
+    ns = (long)nzf * 5 * st->nsdx * st->nsdy * 9;
+    st->stencil = (double *)LCE_MALLOC((size_t)ns * sizeof(double));
+    u = (double *)LCE_MALLOC((size_t)n3 * sizeof(double));
+    f0 = (double *)LCE_MALLOC((size_t)n3 * sizeof(double));
+    f1 = (double *)LCE_MALLOC((size_t)n3 * sizeof(double));
+    if (!st->stencil || !u || !f0 || !f1) { res = LCE_ERR_NOMEM; goto done; }
+    memset(st->stencil, 0, (size_t)ns * sizeof(double));
+    for (a = 0; a < nn; a++) {  /* u = (F0 - Fbar) X: the homogeneous state */
+        long kk = a / nxy, j = (a % nxy) / nx, ii = a % nx;
+        double X[3];
+        X[0] = (double)ii * fem->h[0]; X[1] = (double)j * fem->h[1]; X[2] = (double)kk * fem->h[2];
+        for (c = 0; c < 3; c++) {
+            double v = 0;
+            for (r = 0; r < 3; r++) v += (F0[3 * c + r] - fem->Fbar[3 * c + r]) * X[r];
+            u[3 * a + c] = v;
+        }
+    }
+    res = lce_fem_forces(fem, m, u, f0, &E);
+    (*evals)++;
+    if (res != LCE_OK) goto done;
+    for (par = 0; par < npar; par++) {
+        int px = par % nparx, py = par / nparx;
+        for (cz = 0; cz < 5; cz++) for (c = 0; c < 3; c++) {
+            for (k = 1; k <= nzf; k++) if (k % 5 == cz) u[3 * lce_fem_node(fem, px, py, k) + c] += eps;
+            res = lce_fem_forces(fem, m, u, f1, &E);
+            (*evals)++;
+            for (k = 1; k <= nzf; k++) if (k % 5 == cz) u[3 * lce_fem_node(fem, px, py, k) + c] -= eps;
+            if (res != LCE_OK) goto done;
+            for (k = 1; k <= nzf; k++) {
+                if (k % 5 != cz) continue;
+                for (dk = -2; dk <= 2; dk++) {
+                    int kt = k + dk;
+                    if (kt < 1 || kt > nzf) continue;
+                    for (ix = 0; ix < st->nsdx; ix++) for (iy = 0; iy < st->nsdy; iy++) {
+                        long node = lce_fem_node(fem, px + st->sdx[ix], py + st->sdy[iy], kt);
+                        double *R = st->stencil + ((((size_t)(k - 1) * 5 + (size_t)(dk + 2)) * st->nsdx + ix) * st->nsdy + iy) * 9;
+                        for (q = 0; q < 3; q++) R[3 * q + c] -= (f1[3 * node + q] - f0[3 * node + q]) / (eps * npar);
+                    }
+                }
+            }
+        }
+    }
+done:
+    LCE_FREE(u); LCE_FREE(f0); LCE_FREE(f1);
+    if (res != LCE_OK) { LCE_FREE(st->stencil); st->stencil = NULL; }
+    return res;
+}
+
+/* the measured block of mode (p, q): K^ = sum_d R_d e^{-i theta . d} (the response at layer
+   k + dk to layer k), its Hermitian part, in the real embedding of lce__fst_mode_factor (rows
+   6 f + 3 reim + comp), band width 17; shifted if not positive definite (see above). 1 if
+   factored. */
+static int lce__fst_mode_factor_measured(const lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L,
+                                         int nzf)
+{
+    const int bw = 17, N = 6 * nzf;
+    int k, dk, ix, iy, a, c, tries;
+    double shift = 0, dmax = 0, *Kr, *Ki;
+    Kr = (double *)LCE_MALLOC((size_t)nzf * 5 * 9 * 2 * sizeof(double));
+    if (!Kr) return 0;
+    Ki = Kr + (size_t)nzf * 5 * 9;
+    memset(Kr, 0, (size_t)nzf * 5 * 9 * 2 * sizeof(double));
+    for (k = 0; k < nzf; k++) for (dk = 0; dk < 5; dk++) for (ix = 0; ix < st->nsdx; ix++) for (iy = 0; iy < st->nsdy; iy++) {
+        double th = 2.0 * LCE__PI * ((double)p * st->sdx[ix] / fem->nx + (double)q * st->sdy[iy] / fem->ny);
+        double cr = cos(th), ci = -sin(th);
+        const double *R = st->stencil + ((((size_t)k * 5 + (size_t)dk) * st->nsdx + ix) * st->nsdy + iy) * 9;
+        for (a = 0; a < 9; a++) { Kr[(k * 5 + dk) * 9 + a] += R[a] * cr; Ki[(k * 5 + dk) * 9 + a] += R[a] * ci; }
+    }
+    for (k = 0; k < nzf; k++) for (a = 0; a < 3; a++) if (Kr[(k * 5 + 2) * 9 + 4 * a] > dmax) dmax = Kr[(k * 5 + 2) * 9 + 4 * a];
+    for (tries = 0; tries < 40; tries++) {
+        memset(L, 0, (size_t)N * (bw + 1) * sizeof(double));
+        for (k = 0; k < nzf; k++) for (dk = 2; dk < 5; dk++) {   /* row layer kr >= column layer k */
+            int kr = k + dk - 2;
+            if (kr >= nzf) continue;
+            for (a = 0; a < 3; a++) for (c = 0; c < 3; c++) {
+                /* H(row (kr, a), col (k, c)) = (K(r, s) + conj K(s, r)) / 2 */
+                double are = Kr[(k * 5 + dk) * 9 + 3 * a + c], aim = Ki[(k * 5 + dk) * 9 + 3 * a + c];
+                double bre = Kr[(kr * 5 + 4 - dk) * 9 + 3 * c + a], bim = Ki[(kr * 5 + 4 - dk) * 9 + 3 * c + a];
+                double hr = 0.5 * (are + bre), hi = 0.5 * (aim - bim);
+                int r0 = 6 * kr + a, r1 = 6 * kr + 3 + a, c0 = 6 * k + c, c1 = 6 * k + 3 + c;
+                if (kr == k && a == c) hr += shift;
+                if (r0 >= c0) L[r0 * (bw + 1) + (r0 - c0)] += hr;
+                if (r0 >= c1) L[r0 * (bw + 1) + (r0 - c1)] -= hi;
+                if (r1 >= c0) L[r1 * (bw + 1) + (r1 - c0)] += hi;
+                if (r1 >= c1) L[r1 * (bw + 1) + (r1 - c1)] += hr;
+            }
+        }
+        if (lce__band_cholesky(L, N, bw)) { LCE_FREE(Kr); return 1; }
+        shift = shift > 0 ? 2 * shift : 1e-2 * dmax;
+    }
+    LCE_FREE(Kr);
+    return 0;
+}
+
+static void lce__fst_mode_solve(const double *L, double *x, int nzf, int bw)
+{
+    const int N = 6 * nzf;
     int r, j;
     for (r = 0; r < N; r++) {  /* forward */
         double v = x[r];
@@ -8294,10 +8459,10 @@ static void lce__fst_fourier_apply(lce_fem_static_t *st, const lce_fem_t *fem, c
             }
             {
                 /* factors stored (parallel), else factored here in st->band (serial: par = 0) */
-                const double *Lf = st->factors ? st->factors + (size_t)m0 * 6 * nzf * 12 : st->band;
+                const double *Lf = st->factors ? st->factors + (size_t)m0 * 6 * nzf * (st->sbw + 1) : st->band;
                 int ok = st->factors ? 1 : lce__fst_mode_factor(st, fem, pp, q, st->band, nzf);
                 /* not positive definite cannot happen with the PSD-projected tangent; else identity */
-                if (ok && Lf[0] > 0) lce__fst_mode_solve(Lf, x, nzf);
+                if (ok && Lf[0] > 0) lce__fst_mode_solve(Lf, x, nzf, st->sbw);
             }
             for (f = 0; f < nzf; f++) for (c = 0; c < 3; c++) {
                 long a = 3 * (m0 + nx * ny * (f + 1)) + c;
@@ -9195,7 +9360,7 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
     lce_fem_static_t tmp, *st = st_in;
     lce_fem_stats_t s;
     double hbar2, scale, hmin, *u, *g, *gt;
-    long n3, i, ev0 = st_in ? st_in->evals : 0, step0 = fem ? fem->steps : 0;
+    long n3, i, ev0 = st_in ? st_in->evals : 0, step0 = fem ? fem->steps : 0, fev = 0;
     lce_result r = LCE_OK, rf;
     if (!fem || !m || !fem->u) return LCE_ERR_ARGS;
     if (o.max_steps < 0 || !(so.max_step > 0) || so.max_trials < 1) return LCE_ERR_ARGS;
@@ -9213,7 +9378,9 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
     lce__fst_precond(fem, m, so.precond == 1, st->dinv);
     st->fourier = 0; st->blocks = 0;
     if ((so.precond == 2 || so.precond == 3 || so.precond == 5) && st->method != LCE_FEM_STATIC_FIRE2) {
-        r = lce__fst_fourier_setup(st, fem, m);
+        r = lce__fst_fourier_setup(st, fem, m, so.fourier_measured, &fev);
+        if (st->fourier_resume) fev = 0;   /* counted by the interrupted call */
+        st->fourier_resume = 0;
         if (r != LCE_OK) goto done;
     }
     if ((so.precond == 3 || so.precond == 4) && st->method != LCE_FEM_STATIC_FIRE2) {
@@ -9225,6 +9392,7 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
     memset(fem->v, 0, n3 * sizeof(double));
     fem->fail.why = LCE_OK; fem->fail.tet = -1;
     ev0 = st->evals; step0 = fem->steps;
+    st->evals += fev; fem->steps += fev;   /* the measured Fourier blocks' evaluations */
     st->ntan = 0; st->tanq_max = so.tangent_modes;
     if (so.precond == 5 && st->method != LCE_FEM_STATIC_FIRE2) {
         long ev = 0;
@@ -9421,7 +9589,12 @@ LCEDEF lce_result lce_fem_lowest_mode(lce_fem_t *fem, const lce_material_t *m, c
     if (fem->h[2] < hmin) hmin = fem->h[2];
     unit = m->mu / (fem->L[2] * fem->L[2]);
     lce__fst_precond(fem, m, so.precond == 1, st.dinv);
-    if (so.precond == 2) { rc = lce__fst_fourier_setup(&st, fem, m); if (rc != LCE_OK) goto done; }
+    if (so.precond == 2) {
+        long ev = 0;
+        rc = lce__fst_fourier_setup(&st, fem, m, so.fourier_measured, &ev);
+        evals += ev;
+        if (rc != LCE_OK) goto done;
+    }
     buf = (double *)LCE_MALLOC((size_t)n3 * 9 * sizeof(double));
     if (!buf) { rc = LCE_ERR_NOMEM; goto done; }
     x = buf; Kx = x + n3; w = Kx + n3; Kw = w + n3; p = Kw + n3; Kp = p + n3; t = Kp + n3;
@@ -9586,6 +9759,7 @@ LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, l
         st->npairs = 0; st->head = 0; st->gamma = 1.0;
     }
     st->tan_resume = 0;
+    st->fourier_resume = 1;
     if (tan == 2 && b[k] == 1) {   /* the next call rebuilds the tangent where it was built */
         if (!st->tanu && !(st->tanu = (double *)LCE_MALLOC(n3 * sizeof(double)))) return LCE_ERR_NOMEM;
         st->tanshift0 = b[k + 1];

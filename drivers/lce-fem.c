@@ -84,6 +84,11 @@ typedef struct stage_rec {
 #define EXTRA_HEAD 8
 
 #ifndef EIG_ITERS
+/* precond = auto: evaluations a stage that starts flat gets on the Fourier preconditioner before it
+   goes on with the tangent (flat stages take 22-460 on the meshes here, a crease nucleating
+   3000-19,000 on the Fourier blocks: docs/VALIDATION.md, "measured Fourier blocks") */
+#define AUTO_TANGENT_AFTER 1000
+
 /* LOBPCG iterations of the stability check (lce_fem_lowest_mode): 80-320 on flat NH slabs, ~4100
    on a relaxed-law cell near its onset (docs/VALIDATION.md) */
 #define EIG_ITERS 5000
@@ -98,6 +103,7 @@ typedef struct run {
     lce_table_t *table;
     lce_fem_solve_options_t solve;
     int method;            /* the current stage's lce_fem_method */
+    int tangent_on;        /* the current stage uses the tangent preconditioner (precond = tangent, or auto on a patterned start) */
     double *params;        /* stage values */
     int nstages, nload;    /* stages, of which loading */
     int stage;             /* current stage */
@@ -200,7 +206,8 @@ static lce_result save_ckpt(run *R, int mid_stage)
     if (!ex) return LCE_ERR_NOMEM;
     ex[0] = 1; ex[1] = R->stage; ex[2] = mid_stage; ex[3] = (double)R->total_steps;
     ex[4] = R->elapsed_before + (now_s() - R->t_start); ex[5] = R->nstages; ex[6] = R->nrec;
-    ex[7] = R->method; /* the stage's solver (auto picks it at the stage start) */
+    /* the stage's solver (auto picks it at the stage start), + 100 if precond = auto took the tangent */
+    ex[7] = R->method + (R->sc.precond == 2 && R->tangent_on ? 100 : 0);
     for (i = 0; i < R->nrec; i++) memcpy(ex + EXTRA_HEAD + REC_N * i, &R->rec[i], REC_N * sizeof(double));
     r = lce_fem_save(&R->fem, outp(R, ".ckpt"), ex, n);
     free(ex);
@@ -607,6 +614,8 @@ static int resume_from(run *R, int *mid)
     R->stage = (int)ex[1]; *mid = ex[2] != 0; R->total_steps = (long)ex[3];
     R->elapsed_before = ex[4]; R->nrec = (int)ex[6];
     R->method = LCE_FEM_DAMPED;
+    R->tangent_on = R->sc.precond == 1 || ex[7] >= 100;
+    if (ex[7] >= 100) ex[7] -= 100;
     for (a = 0; ch_solver[a].name; a++) /* any solver of the table (a new one needs no change here) */
         if (ch_solver[a].value != SOLVER_AUTO && ex[7] == ch_solver[a].value) R->method = ch_solver[a].value;
     if (R->method != ex[7]) { free(all); cli_err("cannot resume from %s: it names an unknown solver (%g)", R->path, ex[7]); return CLI_INPUT; }
@@ -675,14 +684,21 @@ static int run_stages(run *R, int mid)
                With self-contact the static solver throughout: damped dynamics chatters on the
                contacts of a fold (residual stuck near 1e-2 on 60 x 1 x 61, docs/VALIDATION.md).
                With precond = tangent static throughout: on a creased stage it takes 4-30x fewer
-               evaluations than damped dynamics (make bench, docs/VALIDATION.md) */
+               evaluations than damped dynamics (make bench, docs/VALIDATION.md). precond = auto:
+               static throughout, the tangent once the stage starts patterned (on a flat stage
+               the Fourier blocks alone are cheaper: docs/VALIDATION.md, "measured Fourier blocks") */
+            int flat = amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold;
             R->method = R->sc.solver != SOLVER_AUTO ? R->sc.solver
-                        : (amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold || R->fem.contact > 0 || R->sc.precond) ? LCE_FEM_STATIC
-                                                                                                    : LCE_FEM_DAMPED;
+                        : (flat || R->fem.contact > 0 || R->sc.precond) ? LCE_FEM_STATIC : LCE_FEM_DAMPED;
+            R->tangent_on = R->sc.precond == 1 || (R->sc.precond == 2 && !flat);
         }
         R->solve.method = (lce_fem_method)R->method;
-        R->solve.tangent = !R->sc.precond ? 0 : R->sc.tangent_modes > 0 ? R->sc.tangent_modes : -1;
+        R->solve.tangent = !R->tangent_on ? 0 : R->sc.tangent_modes > 0 ? R->sc.tangent_modes : -1;
+        R->solve.fourier_measured = R->sc.fourier;
         R->solve.max_steps = stage_budget(R);
+        if (R->sc.precond == 2 && !R->tangent_on && R->method == LCE_FEM_STATIC && R->fem.steps < AUTO_TANGENT_AFTER &&
+            AUTO_TANGENT_AFTER - R->fem.steps < R->solve.max_steps)
+            R->solve.max_steps = AUTO_TANGENT_AFTER - R->fem.steps;
         mid = 0;
         nesc = 0; stab_done = 0;
     solve_stage:
@@ -716,6 +732,15 @@ static int run_stages(run *R, int mid)
         if (r != LCE_OK && r != LCE_ERR_NOCONV) {
             cli_err("stage %d: %s", s + 1, lce_result_string(r));
             return CLI_FAIL;
+        }
+        if (r == LCE_ERR_NOCONV && R->sc.precond == 2 && !R->tangent_on && R->method == LCE_FEM_STATIC &&
+            R->fem.steps >= AUTO_TANGENT_AFTER && stage_budget(R) > 0) {
+            /* precond = auto: a stage that started flat and has not converged in AUTO_TANGENT_AFTER
+               evaluations (a crease nucleating) goes on with the tangent */
+            R->tangent_on = 1;
+            R->solve.tangent = R->sc.tangent_modes > 0 ? R->sc.tangent_modes : -1;
+            R->solve.max_steps = stage_budget(R);
+            goto solve_stage;
         }
         ampt = amplitude_over_t(R, R->hbuf);
         if (!stage_finite(&st, ampt)) { nonfinite_msg(R, s); return CLI_FAIL; }
@@ -765,11 +790,12 @@ static int run_stages(run *R, int mid)
             return CLI_FAIL;
         }
         if (R->log) {
-            char pre[48] = "";
-            if (R->sc.precond && R->sc.tangent_modes == 1) snprintf(pre, sizeof pre, " precond=tangent");
-            else if (R->sc.precond && R->sc.tangent_modes == 0) snprintf(pre, sizeof pre, " precond=tangent modes=all");
-            else if (R->sc.precond) snprintf(pre, sizeof pre, " precond=tangent modes=%d", R->sc.tangent_modes);
-            char stb[160] = "", esc[16] = "";
+            char pre[64] = "";
+            if (R->tangent_on && R->sc.tangent_modes == 1) snprintf(pre, sizeof pre, " precond=tangent");
+            else if (R->tangent_on && R->sc.tangent_modes == 0) snprintf(pre, sizeof pre, " precond=tangent modes=all");
+            else if (R->tangent_on) snprintf(pre, sizeof pre, " precond=tangent modes=%d", R->sc.tangent_modes);
+            if (R->sc.fourier && R->method == LCE_FEM_STATIC) snprintf(pre + strlen(pre), sizeof pre - strlen(pre), " fourier=measured");
+            char stb[160] = "", esc[24] = "";
             if (nesc) snprintf(esc, sizeof esc, " escaped=%d", nesc);
             if (stab_done)
                 snprintf(stb, sizeof stb, " lowest_eig=%.6e bound=%.1e eig_evals=%ld eig_wave=(%d,%d) eig_angle=%.1f%s%s", stab.lambda,

@@ -33,8 +33,10 @@ typedef struct scene {
     int unload;
     double unload_to;
     int solver;                  /* SOLVER_AUTO or an lce_fem_method */
-    int precond;                 /* static solver: 0 Fourier, 1 the exact tangent (lce.h 8.3b) */
+    int precond;                 /* static solver: 0 Fourier, 1 the exact tangent (lce.h 8.3b), 2 the
+                                    tangent on the stages that start patterned */
     int tangent_modes;           /* with the tangent in 3D: y-Fourier modes q < N in it (0: all) */
+    int fourier;                 /* static solver's Fourier blocks: 0 the analytic model, 1 measured */
     double rho, dt_factor, damping, ftol, ketol, etol;
     long etol_window;
     long max_steps;
@@ -85,7 +87,8 @@ static const choice_t ch_ramp[] = {{"none", RAMP_NONE}, {"lambda_s", RAMP_LAMBDA
 /* solvers by name: a new lce_fem_method is one line here */
 static const choice_t ch_solver[] = {{"auto", SOLVER_AUTO}, {"damped", LCE_FEM_DAMPED}, {"fire", LCE_FEM_FIRE},
                                      {"static", LCE_FEM_STATIC}, {NULL, 0}};
-static const choice_t ch_precond[] = {{"fourier", 0}, {"tangent", 1}, {NULL, 0}};
+static const choice_t ch_precond[] = {{"fourier", 0}, {"tangent", 1}, {"auto", 2}, {NULL, 0}};
+static const choice_t ch_fourier[] = {{"model", 0}, {"measured", 1}, {NULL, 0}};
 static const choice_t ch_vtk[] = {{"none", 0}, {"final", 1}, {"stages", 2}, {NULL, 0}};
 static const choice_t ch_auto[] = {{"auto", -1}, {NULL, 0}};
 static const choice_t ch_start[] = {{"reference", 0}, {NULL, 0}};
@@ -131,8 +134,9 @@ static const key_t keys[] = {
     K("damping", damping, T_DBL, "auto", NULL, 0, BIG, 0, ch_auto, "gamma [1/time] of damped dynamics; auto = 2 omega_1 (critical, slowest mode)"),
     K("ftol", ftol, T_DBL, "1e-6", NULL, 0, 1, OPEN_LO, NULL, "converged when max nodal force / (mu hbar^2) < ftol (1e-8 near an instability)"),
     K("ketol", ketol, T_DBL, "1e-14", NULL, 0, 1, OPEN_LO, NULL, "... and kinetic energy / (mu V) < ketol"),
-    K("precond", precond, T_ENUM, "fourier", NULL, 0, 0, 0, ch_precond, "static solver: fourier (the flat slab's stiffness) or tangent (the exact tangent, in 3D on the y-invariant fields and Fourier on the rest; rebuilt when the state moves; not with contact; auto then stays static)"),
+    K("precond", precond, T_ENUM, "fourier", NULL, 0, 0, 0, ch_precond, "static solver: fourier (the flat slab's stiffness), tangent (the exact tangent, in 3D on the y-invariant fields and Fourier on the rest; rebuilt when the state moves; not with contact; solver = auto then stays static) or auto (static throughout: tangent on a stage that starts patterned, fourier on one that starts flat and the tangent after its first 1000 evaluations)"),
     K("tangent_modes", tangent_modes, T_INT, "1", NULL, 0, 100000, 0, NULL, "with precond = tangent in 3D: the tangent on the y-Fourier modes q < N (1: the y-invariant fields, Fourier on the rest; 0: all ny/2 + 1 modes): more modes, fewer evaluations, each costlier (lce.h 8.3b)"),
+    K("fourier", fourier, T_ENUM, "model", NULL, 0, 0, 0, ch_fourier, "static solver: the Fourier preconditioner's blocks from the analytic model of the flat slab (model) or from its stiffness stencil measured by force differences (measured: exact on split = kuhn, the mean over node parities on mirrored; 16 or 61 evaluations per stage, counted; lce.h 8.3b)"),
     K("etol", etol, T_DBL, "0", NULL, 0, 1, 0, NULL, "static: also converged when E fell by < etol |E| over etol_window evaluations (0 = off; relaxed laws at f = 1)"),
     K("etol_window", etol_window, T_LONG, "500", NULL, 1, 1e9, 0, NULL, "evaluations of the etol window"),
     K("max_steps", max_steps, T_LONG, "200000", NULL, 1, 1000000000, 0, NULL, "step limit per stage (then the stage is logged as not converged)"),
@@ -376,6 +380,10 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
         SCENE_ERR(given(s, "contact"), "contact has no effect with top = clamped (no free surface)");
     if (s->precond && (s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE))
         SCENE_ERR(given(s, "precond"), "precond has no effect with solver = %s (only the static solver is preconditioned)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
+    if (s->fourier && (s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE))
+        SCENE_ERR(given(s, "fourier"), "fourier has no effect with solver = %s (only the static solver is preconditioned)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
+    if (s->fourier && s->precond && s->tangent_modes == 0)
+        SCENE_ERR(given(s, "fourier"), "fourier has no effect with precond = tangent and tangent_modes = 0 (the tangent takes every mode)");
     if (!s->precond && given(s, "tangent_modes"))
         SCENE_ERR(given(s, "tangent_modes"), "tangent_modes has no effect without precond = tangent");
     if (s->precond && s->contact > 0)

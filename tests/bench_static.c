@@ -6,7 +6,8 @@
    ratios of evaluations and time to damped dynamics. Usage: bench_static [abcd] [solver ids]
    (ids: -1 damped, -2 fire, 0 lbfgs, 1 cg, 2 fire2, 3 newton, 4 lbfgs with the exact tangent
    preconditioner (precond = 5; in 3D on the y-invariant fields; its evaluations include the 76 that build it), 5 lbfgs-ty
-   the same on every y-Fourier mode (TMODES = n: the first n, tangent_modes); env MEM, PRE, MAXSTEP, DTMAX set the
+   the same on every y-Fourier mode (TMODES = n: the first n, tangent_modes), 6 lbfgs-m with the measured Fourier
+   blocks (fourier_measured; its evaluations include the 31-61 that measure them); env MEM, PRE, MAXSTEP, DTMAX set the
    static options, DAMP and DTF the damping gamma and step factor c of damped dynamics and FIRE,
    MON=n prints the residual every n iterations). Default: a, b, a3, b3. */
 #define _POSIX_C_SOURCE 200809L
@@ -55,7 +56,8 @@ static run_t solve(lce_fem_t *fem, const lce_material_t *m, int solver, double f
         lce_fem_static_options_t sp = lce_fem_static_options_default();
         lce_fem_static_t S;
         sp.method = solver >= 4 ? LCE_FEM_STATIC_LBFGS : solver;
-        if (solver >= 4) sp.precond = 5;
+        if (solver == 4 || solver == 5) sp.precond = 5;
+        if (solver == 6) sp.fourier_measured = 1;   /* the measured Fourier blocks (lce.h 8.3b) */
         /* 5: the tangent on every y-Fourier mode (TMODES = n: on the first n) */
         if (solver == 5) sp.tangent_modes = getenv("TMODES") ? atoi(getenv("TMODES")) : 0;
         if (getenv("MEM")) sp.memory = atoi(getenv("MEM"));
@@ -75,7 +77,7 @@ static run_t solve(lce_fem_t *fem, const lce_material_t *m, int solver, double f
 
 static const char *sname(int s)
 {
-    return s == -1 ? "damped" : s == -2 ? "fire" : s == 0 ? "lbfgs" : s == 1 ? "cg" : s == 2 ? "fire2" : s == 3 ? "newton" : s == 4 ? "lbfgs-t" : "lbfgs-ty";
+    return s == -1 ? "damped" : s == -2 ? "fire" : s == 0 ? "lbfgs" : s == 1 ? "cg" : s == 2 ? "fire2" : s == 3 ? "newton" : s == 4 ? "lbfgs-t" : s == 5 ? "lbfgs-ty" : "lbfgs-m";
 }
 
 static void row(const char *prob, int s, run_t R, const run_t *ref)
@@ -101,8 +103,8 @@ static void set_solvers(int n, const int *list)
     nsolvers = n;
     for (q = 0; q < n; q++) solvers[q] = list[q];
 }
-static const int all_solvers[7] = {-1, -2, 0, 4, 3, 1, 2}, main_solvers[3] = {-1, 0, 3}, crease_solvers[5] = {-1, -2, 0, 4, 3},
-                 relaxed_solvers[2] = {-1, 0}, crease3_solvers[4] = {-1, 0, 4, 5};
+static const int all_solvers[8] = {-1, -2, 0, 6, 4, 3, 1, 2}, main_solvers[4] = {-1, 0, 6, 3}, crease_solvers[6] = {-1, -2, 0, 6, 4, 3},
+                 relaxed_solvers[3] = {-1, 0, 6}, crease3_solvers[5] = {-1, 0, 6, 4, 5};
 
 /* the 2.40 creased state of mesh o, cached in ck: grown at 2.45 from noise 0.03 h by solver s1,
    relaxed at 2.40 by s2 to 1e-10; prints its amplitude */
@@ -168,7 +170,7 @@ int main(int argc, char **argv)
         lce_fem_create(&fem, &o);
         lce_rng_seed(&rng, 4);
         lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
-        set_solvers(7, all_solvers);
+        set_solvers(8, all_solvers);
         problem("(a) flat 30x1x31 ls 2.2", o, &m, fem.u, 1e-8, 400000);
         lce_fem_free(&fem);
     }
@@ -182,7 +184,7 @@ int main(int argc, char **argv)
         lce_fem_create(&fem, &o);
         lce_rng_seed(&rng, 4);
         lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
-        set_solvers(3, main_solvers);
+        set_solvers(4, main_solvers);
         problem("(a3) flat 30x15x31 ls 2.2", o, &m, fem.u, 1e-8, getenv("BUDGET") ? atol(getenv("BUDGET")) : 400000);
         lce_fem_free(&fem);
     }
@@ -197,7 +199,7 @@ int main(int argc, char **argv)
         creased_state(&fem, &m, "build/bench_static_b240.ckpt", -2, 0);
         m.lambda_s = 2.45;
         /* cg and fire2 take 190000 evaluations here (measured): left out */
-        set_solvers(5, crease_solvers);
+        set_solvers(6, crease_solvers);
         problem("(b) creased 2.40->2.45", o, &m, fem.u, 1e-8, 400000);
         lce_fem_free(&fem);
     }
@@ -211,7 +213,7 @@ int main(int argc, char **argv)
         lce_fem_create(&fem, &o);
         creased_state(&fem, &m, "build/bench_static_e240.ckpt", 4, 4);
         m.lambda_s = 2.45;
-        set_solvers(4, crease3_solvers);
+        set_solvers(5, crease3_solvers);
         problem("(b3) creased 30x15x31", o, &m, fem.u, 1e-8, 400000);
         lce_fem_free(&fem);
     }
@@ -236,7 +238,7 @@ int main(int argc, char **argv)
                 lce_fem_create(&fem, &o);
                 lce_rng_seed(&rng, 4);
                 lce_fem_perturb(&fem, 0.01 * fem.h[2], &rng);
-                set_solvers(2, relaxed_solvers);
+                set_solvers(3, relaxed_solvers);
                 problem(b ? "(c) r2 f=1 20x20x11 b0.02" : "(c) r2 f=1 20x20x11 b0", o, &m, fem.u, 1e-6,
                         getenv("BUDGET") ? atol(getenv("BUDGET")) : 400000);
                 lce_fem_free(&fem);

@@ -67,6 +67,53 @@ static void summaries_equal(const char *a, const char *b, const char *what)
     CHECK_MSG(strcmp(x, y) == 0, "%s: resumed summary differs:\n%s\n---\n%s", what, x, y);
 }
 
+/* precond = auto with the measured Fourier blocks, on a plane-strain ramp whose fourth stage
+   nucleates a crease: the flat stages run without the tangent, the nucleating one switches to
+   it after 1000 evaluations (so it takes more), the creased one has it from its start. An
+   interrupted run (before the switch, and after it) resumed gives the same summary. */
+static void test_precond_auto(void)
+{
+    const char *sc = "Lx = 0.1\nLy = 0.01\nLz = 0.1\nnx = 20\nny = 1\nnz = 15\nlaw = nh-spont\nprogress = 0\n"
+                     "ramp = lambda_s\nramp_from = 2.3\nramp_to = 2.7\nramp_step = 0.1\nnoise = 0.03\nnoise_each_stage = 1\n"
+                     "precond = auto\nfourier = measured\nftol = 1e-8\nheight = 0\nsvg = 0\n";
+    char text[2048], line[1024];
+    int st = 0, rc, k;
+    long ev;
+    FILE *fp;
+    snprintf(text, sizeof text, "%sout = pa\n", sc);
+    drv_put("pa.scene", text, -1);
+    rc = drv_run("$B/lce-fem pa.scene");
+    CHECK_MSG(rc == 0, "precond = auto: exit %d", rc);
+    snprintf(line, sizeof line, "%s/pa.log", drv_dir);
+    fp = fopen(line, "r");
+    CHECK(fp != NULL);
+    while (fp && fgets(line, sizeof line, fp)) {
+        int tan;
+        if (strncmp(line, "stage ", 6) != 0) continue;
+        st++;
+        tan = strstr(line, " precond=tangent") != NULL;
+        CHECK_MSG(strstr(line, " fourier=measured") != NULL, "precond = auto: stage %d does not say fourier=measured", st);
+        CHECK_MSG(tan == (st >= 4), "precond = auto: stage %d %s the tangent", st, tan ? "has" : "lacks");
+        ev = strstr(line, "evals=") ? atol(strstr(line, "evals=") + 6) : -1;
+        if (st == 4) CHECK_MSG(ev > 1000 && strstr(line, "amp/t=0.3") != NULL, "precond = auto: the crease stage took %ld evaluations", ev);
+        if (st < 4) CHECK_MSG(ev > 31 && ev < 1000, "precond = auto: flat stage %d took %ld evaluations", st, ev);
+    }
+    if (fp) fclose(fp);
+    CHECK_MSG(st == 5, "precond = auto: %d stage lines", st);
+    for (k = 0; k < 2; k++) {   /* interrupted in the crease stage before and after the switch */
+        snprintf(text, sizeof text, "%sout = pb%d\nstop_after = %d\n", sc, k, k ? 1300 : 800);
+        drv_put("pb.scene", text, -1);
+        rc = drv_run("$B/lce-fem pb.scene");
+        CHECK_MSG(rc == 130, "precond = auto, interrupted: exit %d, want 130", rc);
+        snprintf(text, sizeof text, "%sout = pb%d\n", sc, k);
+        drv_put("pb.scene", text, -1);
+        rc = drv_run("$B/lce-fem -r pb.scene");
+        CHECK_MSG(rc == 0 && !drv_sanitizer(), "precond = auto, resumed: exit %d", rc);
+        snprintf(text, sizeof text, "pb%d_summary.txt", k);
+        summaries_equal("pa_summary.txt", text, k ? "precond = auto, resumed after the switch" : "precond = auto, resumed before the switch");
+    }
+}
+
 static void test_resume(void)
 {
     char text[4096];
@@ -194,6 +241,9 @@ int main(void)
     scene(1, "s.scene:9: precond = 'newton'", "precond = newton\n");
     scene(1, "s.scene:9: tangent_modes has no effect without precond = tangent", "tangent_modes = 0\n");
     scene(1, "s.scene:10: tangent_modes = '-1'", "precond = tangent\ntangent_modes = -1\n");
+    scene(1, "s.scene:9: fourier has no effect with solver = damped", "fourier = measured\nsolver = damped\n");
+    scene(1, "s.scene:11: fourier has no effect with precond = tangent and tangent_modes = 0", "precond = tangent\ntangent_modes = 0\nfourier = measured\n");
+    scene(1, "s.scene:9: fourier = 'exact'", "fourier = exact\n");
     scene(1, "give lambda_s or ramp_from", "lambda_s = 1.1\nramp = lambda_s\nramp_from = 1.2\nramp_to = 1.5\n");
     {
         const char *r2 = "Lx = 0.05\nLy = 0.05\nLz = 0.025\nnx = 3\nny = 3\nnz = 3\nlaw = r2\ntable = tiny.lcet\nprogress = 0\n";
@@ -298,6 +348,7 @@ int main(void)
 
     /* ---- resume equals an uninterrupted run ---- */
     test_resume();
+    test_precond_auto();
 
     /* ---- start = a checkpoint of another mesh: interpolated (mesh sequencing) ---- */
     {
@@ -380,7 +431,7 @@ int main(void)
     {
         static const char *sc[] = {"default 12", "nh_crease 113", "nh_crease_small 20", "ni_clamped 21",
                                    "ni_clamped_small 5", "ni_free 21", "ni_free_small 5", "r2_coarsening 1",
-                                   "r2_small 3", "nh_crease_unload 58", NULL};
+                                   "r2_small 3", "nh_crease_unload 58", "nh_crease_kuhn 113", NULL};
         for (k = 0; sc[k]; k++) {
             char name[64], want[96];
             int n;

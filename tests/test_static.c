@@ -138,6 +138,7 @@ static void test_fourier_apply(void)
         lce_material_t m = nhs(1.6);
         long nx, ny, nz, n3, a, pp, qq, i, j, k, c;
         double *ra, *rb, *za, *zb, *ref, *Fr, *Fi, err = 0, mag = 0, ab = 0, ba = 0, nrm = 0;
+        long ev0 = 0;
         int nzf;
         o.clamp_top = cases[q][3];
         lce_fem_create(&fem, &o);
@@ -145,7 +146,7 @@ static void test_fourier_apply(void)
         nzf = (int)(nz - 1 - fem.clamp_top);
         lce_fem_static_create(&st, &fem, NULL);
         lce__fst_precond(&fem, &m, 0, st.dinv);
-        CHECK(lce__fst_fourier_setup(&st, &fem, &m) == LCE_OK);
+        CHECK(lce__fst_fourier_setup(&st, &fem, &m, 0, &ev0) == LCE_OK);
         ra = (double *)calloc((size_t)n3, sizeof(double)); rb = (double *)calloc((size_t)n3, sizeof(double));
         za = (double *)calloc((size_t)n3, sizeof(double)); zb = (double *)calloc((size_t)n3, sizeof(double));
         ref = (double *)calloc((size_t)n3, sizeof(double));
@@ -175,7 +176,7 @@ static void test_fourier_apply(void)
                 long b = 3 * (pp + nx * (qq + ny * (f + 1))) + c;
                 x[6 * f + c] = Fr[b]; x[6 * f + 3 + c] = Fi[b];
             }
-            if (ok && L[0] > 0) lce__fst_mode_solve(L, x, nzf);
+            if (ok && L[0] > 0) lce__fst_mode_solve(L, x, nzf, 11);
             for (k = 0; k < nz; k++) for (c = 0; c < 3; c++) {
                 long b = 3 * (pp + nx * (qq + ny * k)) + c;
                 int free_ = k >= 1 && k <= nzf;
@@ -370,7 +371,7 @@ static long interrupt_and_pack(lce_fem_t *fem, const lce_material_t *m, lce_fem_
     long n;
     memcpy(fem->u, u0, 3 * fem->nnodes * sizeof(double));
     lce_fem_static_reset(A);
-    so->max_steps = 25;
+    so->max_steps = 25 + (sp->fourier_measured ? 31 : 0);   /* the measured blocks' 31 evaluations first */
     CHECK(lce_fem_minimize(fem, m, so, sp, A, &st, ev1) == LCE_ERR_NOCONV);
     n = lce_fem_static_pack_size(A, 1);
     *buf = (double *)malloc(n * sizeof(double));
@@ -381,7 +382,7 @@ static long interrupt_and_pack(lce_fem_t *fem, const lce_material_t *m, lce_fem_
 
 /* interrupted after 25 evaluations, packed (with memory), unpacked into a fresh state, resumed:
    bitwise the uninterrupted run, same total count; the evaluation count is fem->steps' increase */
-static void test_resume_and_count(void)
+static void test_resume_and_count(int measured)
 {
     lce_fem_t fem;
     lce_fem_mesh_options_t o = mesh(0.1, 0.1 / 16, 0.1, 16, 1, 17);
@@ -392,6 +393,7 @@ static void test_resume_and_count(void)
     lce_fem_stats_t st;
     double *u0, *u1, *buf;
     long ev = 0, ev1 = 0, ev2 = 0, steps0, n;
+    sp.fourier_measured = measured;
     lce_fem_create(&fem, &o);
     noise(&fem, 0.03, 17);
     u0 = (double *)malloc(3 * fem.nnodes * sizeof(double));
@@ -414,6 +416,86 @@ static void test_resume_and_count(void)
     free(buf); free(u0); free(u1);
     lce_fem_static_free(&A); lce_fem_static_free(&B);
     lce_fem_free(&fem);
+}
+
+/* The measured Fourier blocks (fourier_measured = 1; lce.h 8.3b). On the Kuhn split (every
+   cell the same) they invert the slab's stiffness at the flat state: P^-1 (K v) = v for random v,
+   K v by central force differences at x = F0 X (F0 the base state, P(F0) z = 0), on 12 x 10 x 9
+   (offsets +-2 distinct) and 12 x 3 x 9 (ny < 5: the couplings that wrap add); 16 force
+   evaluations. On the mirrored split (61 evaluations) P^-1 is symmetric positive definite. A noisy
+   flat stage on the Kuhn split then converges in at most 1/5 of the model blocks' evaluations
+   (the count includes the 16) to the same energy (1e-12 relative). */
+static void test_fourier_measured(void)
+{
+    int pass;
+    for (pass = 0; pass < 3; pass++) {
+        int nyy = pass == 1 ? 3 : 10;
+        lce_fem_t fem;
+        lce_fem_mesh_options_t o = mesh(0.1, 0.1 * nyy / 12, 0.1, 12, nyy, 9);
+        lce_material_t m = nhs(1.8);
+        lce_fem_static_t S;
+        lce_rng_t rng;
+        long n3, i, a, ev = 0;
+        double *v, *r, *z, *up, *fp, *fm, E, gam, e, err = 0, ref = 0;
+        int q;
+        if (pass < 2) o.split = LCE_FEM_SPLIT_KUHN;
+        lce_fem_create(&fem, &o);
+        n3 = 3 * fem.nnodes;
+        CHECK(lce_fem_static_create(&S, &fem, NULL) == LCE_OK);
+        lce__fst_precond(&fem, &m, 0, S.dinv);
+        CHECK(lce__fst_fourier_setup(&S, &fem, &m, 1, &ev) == LCE_OK && S.stencil && S.sbw == 17);
+        CHECK_MSG(ev == (pass < 2 ? 16 : 61), "measured blocks: %ld evaluations", ev);
+        v = (double *)calloc(n3, sizeof(double)); r = (double *)calloc(n3, sizeof(double));
+        z = (double *)calloc(n3, sizeof(double)); up = (double *)malloc(n3 * sizeof(double));
+        fp = (double *)malloc(n3 * sizeof(double)); fm = (double *)malloc(n3 * sizeof(double));
+        lce_rng_seed(&rng, 3 + pass);
+        for (a = 0; a < fem.nnodes; a++) if (!lce_fem_node_fixed(&fem, a)) for (q = 0; q < 3; q++) v[3 * a + q] = lce_rng_uniform(&rng) - 0.5;
+        if (pass < 2) {
+            CHECK(lce_stab_base_state(&m, &gam, NULL) == LCE_OK);
+            e = 1e-5 * fem.h[2];
+            for (q = 0; q < 2; q++) {
+                for (a = 0; a < fem.nnodes; a++) for (i = 0; i < 3; i++)
+                    up[3 * a + i] = (i == 2 ? gam * fem.h[2] * (double)(a / ((long)fem.nx * fem.ny)) : 0.0) + (q ? -e : e) * v[3 * a + i];
+                lce_fem_forces(&fem, &m, up, q ? fm : fp, &E);
+            }
+            for (i = 0; i < n3; i++) r[i] = -(fp[i] - fm[i]) / (2 * e);
+            lce__fst_fourier_apply(&S, &fem, r, z);
+            for (i = 0; i < n3; i++) { err = fmax(err, fabs(z[i] - v[i])); ref = fmax(ref, fabs(v[i])); }
+            CHECK_MSG(err <= 1e-5 * ref, "measured blocks (Kuhn, 12 x %d x 9): P^-1 K v - v %.3e of %.3e", nyy, err, ref);
+        } else {
+            double *w = (double *)calloc(n3, sizeof(double)), *z2 = (double *)calloc(n3, sizeof(double)), ab, ba;
+            for (a = 0; a < fem.nnodes; a++) if (!lce_fem_node_fixed(&fem, a)) for (q = 0; q < 3; q++) w[3 * a + q] = lce_rng_uniform(&rng) - 0.5;
+            lce__fst_fourier_apply(&S, &fem, v, z);
+            lce__fst_fourier_apply(&S, &fem, w, z2);
+            ab = lce__fst_dot(w, z, n3); ba = lce__fst_dot(v, z2, n3);
+            CHECK_MSG(fabs(ab - ba) <= 1e-12 * fabs(ab) && lce__fst_dot(v, z, n3) > 0 && lce__fst_dot(w, z2, n3) > 0,
+                      "measured blocks (mirrored): a.P^-1 b %.15g, b.P^-1 a %.15g", ab, ba);
+            free(w); free(z2);
+        }
+        free(v); free(r); free(z); free(up); free(fp); free(fm);
+        lce_fem_static_free(&S);
+        if (pass == 0) {   /* a noisy flat stage, model against measured */
+            long evm[2];
+            double Em[2];
+            int meas;
+            for (meas = 0; meas < 2; meas++) {
+                lce_fem_solve_options_t so = lce_fem_solve_options_default();
+                lce_fem_static_options_t sp = lce_fem_static_options_default();
+                lce_fem_stats_t st;
+                memset(fem.u, 0, n3 * sizeof(double));
+                noise(&fem, 0.03, 9);
+                so.ftol = 1e-9; so.max_steps = 20000;
+                sp.fourier_measured = meas;
+                CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
+                CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &S, &st, &evm[meas]) == LCE_OK);
+                Em[meas] = st.energy;
+                lce_fem_static_free(&S);
+            }
+            CHECK_MSG(5 * evm[1] <= evm[0] && fabs(Em[1] - Em[0]) <= 1e-12 * fabs(Em[0]),
+                      "flat stage (Kuhn): measured %ld evaluations, model %ld; E %.15g / %.15g", evm[1], evm[0], Em[1], Em[0]);
+        }
+        lce_fem_free(&fem);
+    }
 }
 
 /* etol: the energy test stops a stage whose residual target is out of reach (ftol 1e-16), with
@@ -488,7 +570,7 @@ static void test_tangent(void)
         sp.precond = 5;
         if (pass == 3) sp.tangent_modes = 0;
         CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
-        if (ny > 1) CHECK(lce__fst_fourier_setup(&S, &fem, &m) == LCE_OK);
+        if (ny > 1) CHECK(lce__fst_fourier_setup(&S, &fem, &m, 0, &ev) == LCE_OK);
         CHECK(lce__fst_tangent_setup(&S, &fem, &m, &ev) == LCE_OK && S.ntan > 0);
         ncol = (5 + nx % 5) * 5 * 3 + 1;
         CHECK_MSG(ev <= ncol && ev > ncol - 3 * (5 + nx % 5), "tangent build: %ld evaluations (at most %ld)", ev, ncol);
@@ -588,7 +670,8 @@ static void test_tangent_modes(void)
         sp.precond = 5; sp.tangent_modes = pass == 4 ? 2 : 0;
         CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
         lce__fst_precond(&fem, &m, 0, S.dinv);   /* as lce_fem_minimize: the Fourier part masks clamped dofs by it */
-        CHECK(lce__fst_fourier_setup(&S, &fem, &m) == LCE_OK);
+        CHECK(lce__fst_fourier_setup(&S, &fem, &m, 0, &ev) == LCE_OK);
+        ev = 0;
         CHECK(lce__fst_tangent_setup(&S, &fem, &m, &ev) == LCE_OK && S.ntan > 0);
         CHECK_MSG(S.ntanq == (pass == 4 ? 2 : nyy / 2 + 1), "tangent modes: %d (ny %d)", S.ntanq, nyy);
         CHECK_MSG(ev == (5 + nx % 5) * 5 * 3 + 1, "tangent build with %d modes: %ld evaluations", S.ntanq, ev);
@@ -722,7 +805,9 @@ int main(void)
     test_inverted_trial();
     test_forces_only();
     test_threads();
-    test_resume_and_count();
+    test_resume_and_count(0);
+    test_resume_and_count(1);
+    test_fourier_measured();
     test_etol();
     test_tangent();
     test_tangent_modes();
