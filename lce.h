@@ -7951,15 +7951,15 @@ static int lce__band_cholesky_c(double *L, long N, long bw)
     return 1;
 }
 
-/* solve one mode (p, q): rhs (6 nzf, interleaved re/im per node) overwritten by the solution */
 static int lce__fst_mode_factor_measured(const lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L,
                                          int nzf);
+/* solve one mode (p, q): rhs (6 nzf, interleaved re/im per node) overwritten by the solution */
 static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long p, long q, double *L, int nzf)
 {
     const int bw = 11, N = 6 * nzf;
-    if (st->stencil) return lce__fst_mode_factor_measured(st, fem, p, q, L, nzf);
     double dre[2], dim[2], hz = fem->h[2], wgt = 0.5 * fem->h[0] * fem->h[1] * fem->h[2];
     int e, qq, a, b, i, kk, J, Lq;
+    if (st->stencil) return lce__fst_mode_factor_measured(st, fem, p, q, L, nzf);
     if (fem->nx > 1) {  /* (e^{i theta} - 1)/h, theta = 2 pi p / nx */
         dre[0] = (st->twx[2 * p] - 1.0) / fem->h[0];
         dim[0] = st->twx[2 * p + 1] / fem->h[0];
@@ -8027,8 +8027,10 @@ static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long
    the block of mode (p, q), K^[k][k'] = sum_d R_d e^{-i theta . d}, is the exact K of that mode:
    a flat stage converges in a few iterations. The mirrored split repeats every second cell, so
    its K couples mode k to k + pi along x and y; the blocks are then the stencil averaged over the
-   four node parities (61 evaluations; 31 in plane strain), a preconditioner rather than K^-1 (period-2 blocks would be
-   exact for even nx, ny; the paper's 151 is odd). Coupling reaches two layers in z (the nodal J),
+   four node parities (61 evaluations; 31 in plane strain), the mean of K over the translations
+   by one cell (positive definite where K is), a preconditioner rather than K^-1 (period-2
+   blocks would be exact for even nx, ny; the paper's 151 is odd). Coupling reaches two layers
+   in z (the nodal J),
    so the band is 17 wide in the real embedding (11 for the model). A mode that is not positive
    definite (the flat state past its instability) gets the shift s I, s = 1e-2 max K_ii doubled
    until its Cholesky factorisation succeeds (starting at 1e-6 max K_ii, the barely definite
@@ -8036,8 +8038,10 @@ static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long
    1415-1417, 30 x 15 x 31, Kuhn). Where it wins and where not (docs/VALIDATION.md, "measured
    Fourier blocks", 30 x 15 x 31, noise 0.03 h): a flat stage on the Kuhn split 22 evaluations
    against ~460 with the model; on the mirrored split ~135 against ~370 when prestressed
-   (lambda_s >= 1.1), but 1977 against 395 at lambda_s = 1, where the parities' mean misses
-   the coupling the model's averaging keeps: there the model stays the better choice. */
+   (lambda_s >= 1.1), but 1977 against 395 at lambda_s = 1 (not understood; there the model is
+   the better choice). With the tangent where a crease is (lce-fem's precond = auto) the paper's
+   nh_crease protocol on 30 x 15 x 31 takes 36,345 evaluations on the mirrored split (the
+   defaults: 226,886, most of them damped steps) and 17,348 on the Kuhn split. */
 static lce_result lce__fst_stencil(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
     const long nn = fem->nnodes, n3 = 3 * nn, nxy = (long)fem->nx * fem->ny;
