@@ -8,7 +8,7 @@
    preconditioner (precond = 5; in 3D on the y-invariant fields; its evaluations include the 76 that build it), 5 lbfgs-ty
    the same on every y-Fourier mode (TMODES = n: the first n, tangent_modes), 6 lbfgs-m with the measured Fourier
    blocks (fourier_measured; its evaluations include the 31-61 that measure them); env MEM, PRE, MAXSTEP, DTMAX set the
-   static options, DAMP and DTF the damping gamma and step factor c of damped dynamics and FIRE,
+   static options, FM=1 the measured Fourier blocks for every static solver, DAMP and DTF the damping gamma and step factor c of damped dynamics and FIRE,
    MON=n prints the residual every n iterations). Default: a, b, a3, b3. */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
@@ -57,7 +57,7 @@ static run_t solve(lce_fem_t *fem, const lce_material_t *m, int solver, double f
         lce_fem_static_t S;
         sp.method = solver >= 4 ? LCE_FEM_STATIC_LBFGS : solver;
         if (solver == 4 || solver == 5) sp.precond = 5;
-        if (solver == 6) sp.fourier_measured = 1;   /* the measured Fourier blocks (lce.h 8.3b) */
+        if (solver == 6 || (getenv("FM") && atoi(getenv("FM")))) sp.fourier_measured = 1;   /* the measured Fourier blocks (lce.h 8.3b) */
         /* 5: the tangent on every y-Fourier mode (TMODES = n: on the first n) */
         if (solver == 5) sp.tangent_modes = getenv("TMODES") ? atoi(getenv("TMODES")) : 0;
         if (getenv("MEM")) sp.memory = atoi(getenv("MEM"));
