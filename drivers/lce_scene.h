@@ -128,7 +128,7 @@ static const key_t keys[] = {
     K("ramp_step", ramp_step, T_DBL, NULL, "|to - from|/10", 0, BIG, OPEN_LO, NULL, "increment between equilibrated stages"),
     K("unload", unload, T_BOOL, "0", NULL, 0, 1, 0, NULL, "1: after reaching ramp_to, ramp back to unload_to"),
     K("unload_to", unload_to, T_DBL, NULL, "ramp_from", 0, LS_MAX, 0, NULL, "last unloading value (with unload = 1)"),
-    K("solver", solver, T_ENUM, "auto", NULL, 0, 0, 0, ch_solver, "auto: static (L-BFGS on the energy) while the surface is flat, damped (the paper's) once patterned; static throughout with contact or precond = tangent"),
+    K("solver", solver, T_ENUM, "auto", NULL, 0, 0, 0, ch_solver, "auto: static (L-BFGS on the energy) while the surface is flat, damped (the paper's) once patterned; static throughout with contact or precond = tangent or auto"),
     K("rho", rho, T_DBL, "1", NULL, LMIN, LMAX, 0, NULL, "density [mass/length^3] (sets the time scale only)"),
     K("dt_factor", dt_factor, T_DBL, "0.5", NULL, 0, 1, OPEN_LO, NULL, "c in dt = c h sqrt(rho/(B + 4 mu_eff/3))"),
     K("damping", damping, T_DBL, "auto", NULL, 0, BIG, 0, ch_auto, "gamma [1/time] of damped dynamics; auto = 2 omega_1 (critical, slowest mode)"),
