@@ -8053,7 +8053,7 @@ static lce_result lce__fst_stencil(lce_fem_static_t *st, lce_fem_t *fem, const l
     long a, i, ns;
     int k, c, cz, dk, ix, iy, par, q, r, isI = 1;
     lce_result res = LCE_OK;
-    eps = 1e-7 * (fem->h[0] < fem->h[2] ? (fem->h[1] < fem->h[0] ? fem->h[1] : fem->h[0]) : fem->h[2]);
+    eps = 1e-7 * fmin(fmin(fem->h[0], fem->h[1]), fem->h[2]);
     st->nsdx = st->nsdy = 0;
     for (i = 0; i < nx; i++) if ((i < nx - i ? i : nx - i) <= 2) st->sdx[st->nsdx++] = (int)i;
     for (i = 0; i < ny; i++) if ((i < ny - i ? i : ny - i) <= 2) st->sdy[st->nsdy++] = (int)i;

@@ -344,6 +344,20 @@ static void test_threads(void)
     lce_fem_minimize(&fem, &m, &so, NULL, NULL, &st, &e2);
     CHECK(e1 == e2 && e1 >= 40);
     CHECK(memcmp(u1, fem.u, 3 * fem.nnodes * sizeof(double)) == 0);
+    {   /* the measured Fourier blocks too (their 61 evaluations, then ~40 iterations) */
+        lce_fem_static_options_t sp = lce_fem_static_options_default();
+        sp.fourier_measured = 1;
+        so.max_steps = 100;
+        memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+        omp_set_num_threads(1);
+        lce_fem_minimize(&fem, &m, &so, &sp, NULL, &st, &e1);
+        memcpy(u1, fem.u, 3 * fem.nnodes * sizeof(double));
+        memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+        omp_set_num_threads(2);
+        lce_fem_minimize(&fem, &m, &so, &sp, NULL, &st, &e2);
+        CHECK_MSG(e1 == e2 && e1 >= 100, "measured blocks: %ld / %ld evaluations on 1 / 2 threads", e1, e2);
+        CHECK(memcmp(u1, fem.u, 3 * fem.nnodes * sizeof(double)) == 0);
+    }
     {   /* the stability check too: the same eigenvalue and mode, bitwise, for 1 and 2 threads */
         lce_fem_stability_t s1, s2;
         double *m1 = (double *)calloc(3 * fem.nnodes, sizeof(double)), *m2 = (double *)calloc(3 * fem.nnodes, sizeof(double));
