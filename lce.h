@@ -8122,11 +8122,15 @@ static int lce__fst_mode_factor_measured(const lce_fem_static_t *st, const lce_f
     if (!Kr) return 0;
     Ki = Kr + (size_t)nzf * 5 * 9;
     memset(Kr, 0, (size_t)nzf * 5 * 9 * 2 * sizeof(double));
-    for (k = 0; k < nzf; k++) for (dk = 0; dk < 5; dk++) for (ix = 0; ix < st->nsdx; ix++) for (iy = 0; iy < st->nsdy; iy++) {
+    /* the phase of each offset once (it does not depend on the layers); every entry still sums
+       its offsets in the same order */
+    for (ix = 0; ix < st->nsdx; ix++) for (iy = 0; iy < st->nsdy; iy++) {
         double th = 2.0 * LCE__PI * ((double)p * st->sdx[ix] / fem->nx + (double)q * st->sdy[iy] / fem->ny);
         double cr = cos(th), ci = -sin(th);
-        const double *R = st->stencil + ((((size_t)k * 5 + (size_t)dk) * st->nsdx + ix) * st->nsdy + iy) * 9;
-        for (a = 0; a < 9; a++) { Kr[(k * 5 + dk) * 9 + a] += R[a] * cr; Ki[(k * 5 + dk) * 9 + a] += R[a] * ci; }
+        for (k = 0; k < nzf; k++) for (dk = 0; dk < 5; dk++) {
+            const double *R = st->stencil + ((((size_t)k * 5 + (size_t)dk) * st->nsdx + ix) * st->nsdy + iy) * 9;
+            for (a = 0; a < 9; a++) { Kr[(k * 5 + dk) * 9 + a] += R[a] * cr; Ki[(k * 5 + dk) * 9 + a] += R[a] * ci; }
+        }
     }
     for (k = 0; k < nzf; k++) for (a = 0; a < 3; a++) if (Kr[(k * 5 + 2) * 9 + 4 * a] > dmax) dmax = Kr[(k * 5 + 2) * 9 + 4 * a];
     for (tries = 0; tries < 40; tries++) {
