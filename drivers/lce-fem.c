@@ -83,12 +83,12 @@ typedef struct stage_rec {
 #define REC_N 6
 #define EXTRA_HEAD 8
 
-#ifndef EIG_ITERS
 /* precond = auto: evaluations a stage that starts flat gets on the Fourier preconditioner before it
    goes on with the tangent (flat stages take 22-460 on the meshes here, a crease nucleating
    3000-19,000 on the Fourier blocks: docs/VALIDATION.md, "measured Fourier blocks") */
 #define AUTO_TANGENT_AFTER 1000
 
+#ifndef EIG_ITERS
 /* LOBPCG iterations of the stability check (lce_fem_lowest_mode): 80-320 on flat NH slabs, ~4100
    on a relaxed-law cell near its onset (docs/VALIDATION.md) */
 #define EIG_ITERS 5000
@@ -207,7 +207,7 @@ static lce_result save_ckpt(run *R, int mid_stage)
     ex[0] = 1; ex[1] = R->stage; ex[2] = mid_stage; ex[3] = (double)R->total_steps;
     ex[4] = R->elapsed_before + (now_s() - R->t_start); ex[5] = R->nstages; ex[6] = R->nrec;
     /* the stage's solver (auto picks it at the stage start), + 100 if precond = auto took the tangent */
-    ex[7] = R->method + (R->sc.precond == 2 && R->tangent_on ? 100 : 0);
+    ex[7] = R->method + (R->sc.precond == PRECOND_AUTO && R->tangent_on ? 100 : 0);
     for (i = 0; i < R->nrec; i++) memcpy(ex + EXTRA_HEAD + REC_N * i, &R->rec[i], REC_N * sizeof(double));
     r = lce_fem_save(&R->fem, outp(R, ".ckpt"), ex, n);
     free(ex);
@@ -614,7 +614,7 @@ static int resume_from(run *R, int *mid)
     R->stage = (int)ex[1]; *mid = ex[2] != 0; R->total_steps = (long)ex[3];
     R->elapsed_before = ex[4]; R->nrec = (int)ex[6];
     R->method = LCE_FEM_DAMPED;
-    R->tangent_on = R->sc.precond == 1 || ex[7] >= 100;
+    R->tangent_on = R->sc.precond == PRECOND_TANGENT || ex[7] >= 100;
     if (ex[7] >= 100) ex[7] -= 100;
     for (a = 0; ch_solver[a].name; a++) /* any solver of the table (a new one needs no change here) */
         if (ch_solver[a].value != SOLVER_AUTO && ex[7] == ch_solver[a].value) R->method = ch_solver[a].value;
@@ -631,6 +631,18 @@ static int resume_from(run *R, int *mid)
 static long stage_budget(const run *R)
 {
     return R->sc.max_steps - R->fem.steps > 0 ? R->sc.max_steps - R->fem.steps : 0;
+}
+
+/* lce_fem_solve_options_t.tangent for a stage on the tangent: its y-modes (-1: all) */
+static int tangent_arg(const run *R)
+{
+    return R->sc.tangent_modes > 0 ? R->sc.tangent_modes : -1;
+}
+
+/* precond = auto, a static stage that started flat and has not switched to the tangent yet */
+static int auto_fourier_phase(const run *R)
+{
+    return R->sc.precond == PRECOND_AUTO && !R->tangent_on && R->method == LCE_FEM_STATIC;
 }
 
 /* the strongest surface wave of the stability check's mode (R->mode): the Fourier mode of its
@@ -690,14 +702,13 @@ static int run_stages(run *R, int mid)
             int flat = amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold;
             R->method = R->sc.solver != SOLVER_AUTO ? R->sc.solver
                         : (flat || R->fem.contact > 0 || R->sc.precond) ? LCE_FEM_STATIC : LCE_FEM_DAMPED;
-            R->tangent_on = R->sc.precond == 1 || (R->sc.precond == 2 && !flat);
+            R->tangent_on = R->sc.precond == PRECOND_TANGENT || (R->sc.precond == PRECOND_AUTO && !flat);
         }
         R->solve.method = (lce_fem_method)R->method;
-        R->solve.tangent = !R->tangent_on ? 0 : R->sc.tangent_modes > 0 ? R->sc.tangent_modes : -1;
+        R->solve.tangent = R->tangent_on ? tangent_arg(R) : 0;
         R->solve.fourier_measured = R->sc.fourier;
         R->solve.max_steps = stage_budget(R);
-        if (R->sc.precond == 2 && !R->tangent_on && R->method == LCE_FEM_STATIC && R->fem.steps < AUTO_TANGENT_AFTER &&
-            AUTO_TANGENT_AFTER - R->fem.steps < R->solve.max_steps)
+        if (auto_fourier_phase(R) && R->fem.steps < AUTO_TANGENT_AFTER && AUTO_TANGENT_AFTER - R->fem.steps < R->solve.max_steps)
             R->solve.max_steps = AUTO_TANGENT_AFTER - R->fem.steps;
         mid = 0;
         nesc = 0; stab_done = 0;
@@ -733,12 +744,11 @@ static int run_stages(run *R, int mid)
             cli_err("stage %d: %s", s + 1, lce_result_string(r));
             return CLI_FAIL;
         }
-        if (r == LCE_ERR_NOCONV && R->sc.precond == 2 && !R->tangent_on && R->method == LCE_FEM_STATIC &&
-            R->fem.steps >= AUTO_TANGENT_AFTER && stage_budget(R) > 0) {
+        if (r == LCE_ERR_NOCONV && auto_fourier_phase(R) && R->fem.steps >= AUTO_TANGENT_AFTER && stage_budget(R) > 0) {
             /* precond = auto: a stage that started flat and has not converged in AUTO_TANGENT_AFTER
                evaluations (a crease nucleating) goes on with the tangent */
             R->tangent_on = 1;
-            R->solve.tangent = R->sc.tangent_modes > 0 ? R->sc.tangent_modes : -1;
+            R->solve.tangent = tangent_arg(R);
             R->solve.max_steps = stage_budget(R);
             goto solve_stage;
         }

@@ -33,8 +33,8 @@ typedef struct scene {
     int unload;
     double unload_to;
     int solver;                  /* SOLVER_AUTO or an lce_fem_method */
-    int precond;                 /* static solver: 0 Fourier, 1 the exact tangent (lce.h 8.3b), 2 the
-                                    tangent on the stages that start patterned */
+    int precond;                 /* static solver: PRECOND_FOURIER, PRECOND_TANGENT (the exact tangent,
+                                    lce.h 8.3b), PRECOND_AUTO (the tangent where a crease is) */
     int tangent_modes;           /* with the tangent in 3D: y-Fourier modes q < N in it (0: all) */
     int fourier;                 /* static solver's Fourier blocks: 0 the analytic model, 1 measured */
     double rho, dt_factor, damping, ftol, ketol, etol;
@@ -87,7 +87,8 @@ static const choice_t ch_ramp[] = {{"none", RAMP_NONE}, {"lambda_s", RAMP_LAMBDA
 /* solvers by name: a new lce_fem_method is one line here */
 static const choice_t ch_solver[] = {{"auto", SOLVER_AUTO}, {"damped", LCE_FEM_DAMPED}, {"fire", LCE_FEM_FIRE},
                                      {"static", LCE_FEM_STATIC}, {NULL, 0}};
-static const choice_t ch_precond[] = {{"fourier", 0}, {"tangent", 1}, {"auto", 2}, {NULL, 0}};
+enum { PRECOND_FOURIER = 0, PRECOND_TANGENT = 1, PRECOND_AUTO = 2 };
+static const choice_t ch_precond[] = {{"fourier", PRECOND_FOURIER}, {"tangent", PRECOND_TANGENT}, {"auto", PRECOND_AUTO}, {NULL, 0}};
 static const choice_t ch_fourier[] = {{"model", 0}, {"measured", 1}, {NULL, 0}};
 static const choice_t ch_vtk[] = {{"none", 0}, {"final", 1}, {"stages", 2}, {NULL, 0}};
 static const choice_t ch_auto[] = {{"auto", -1}, {NULL, 0}};
