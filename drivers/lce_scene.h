@@ -383,7 +383,7 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
         SCENE_ERR(given(s, "precond"), "precond has no effect with solver = %s (only the static solver is preconditioned)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
     if (s->fourier && (s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE))
         SCENE_ERR(given(s, "fourier"), "fourier has no effect with solver = %s (only the static solver is preconditioned)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
-    if (s->fourier && s->precond && s->tangent_modes == 0)
+    if (s->fourier && s->precond == PRECOND_TANGENT && s->tangent_modes == 0)
         SCENE_ERR(given(s, "fourier"), "fourier has no effect with precond = tangent and tangent_modes = 0 (the tangent takes every mode)");
     if (!s->precond && given(s, "tangent_modes"))
         SCENE_ERR(given(s, "tangent_modes"), "tangent_modes has no effect without precond = tangent");
