@@ -884,6 +884,7 @@ typedef struct lce_fem_static {
     double e_mark; long ev_mark;    /* energy and evaluation count at the start of the etol window (-1: none) */
     double *g, *d, *S, *Y, *rho;    /* gradient -f, direction (or FIRE velocity), memory */
     double *dinv, *xt, *gt, *work;  /* preconditioner (not saved: rebuilt), work */
+    double *part;                   /* the two-loop's partial dots, 2 per LCE__FST_CHUNK entries */
     /* Fourier preconditioner (rebuilt at each call, not saved) */
     int fourier;                    /* 1 when in use */
     double C[81];                   /* tangent dP/dF of the preconditioner's law, PSD-projected */
@@ -7668,6 +7669,13 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
      Measured (make validate): at 25% / 50% of a run it predicts 205 / 178 evaluations left
      where 231 / 150 were (flat 30x15x31) and 2859 / 1581 for 2074 / 1374 (creased stage). */
 
+/* the L-BFGS two-loop's chunk (entries) and the size from which it runs in parallel (tests lower it
+   to reach that path on small meshes) */
+#define LCE__FST_CHUNK 2048
+#ifndef LCE__FST_PAR_N
+#define LCE__FST_PAR_N 100000
+#endif
+
 LCEDEF lce_fem_static_options_t lce_fem_static_options_default(void)
 {
     lce_fem_static_options_t o;
@@ -7704,7 +7712,7 @@ LCEDEF void lce_fem_static_free(lce_fem_static_t *st)
 {
     if (!st) return;
     LCE_FREE(st->g); LCE_FREE(st->d); LCE_FREE(st->S); LCE_FREE(st->Y); LCE_FREE(st->rho);
-    LCE_FREE(st->dinv); LCE_FREE(st->xt); LCE_FREE(st->gt); LCE_FREE(st->work);
+    LCE_FREE(st->dinv); LCE_FREE(st->xt); LCE_FREE(st->gt); LCE_FREE(st->work); LCE_FREE(st->part);
     LCE_FREE(st->twx); LCE_FREE(st->twy); LCE_FREE(st->hre); LCE_FREE(st->him); LCE_FREE(st->line); LCE_FREE(st->blue[0]); LCE_FREE(st->blue[1]);
     LCE_FREE(st->band); LCE_FREE(st->rhs); LCE_FREE(st->stencil); LCE_FREE(st->T); LCE_FREE(st->factors);
     LCE_FREE(st->tanpos); LCE_FREE(st->tanL); LCE_FREE(st->tanx); LCE_FREE(st->tanw); LCE_FREE(st->tanu); LCE_FREE(st->tantw);
@@ -7729,7 +7737,8 @@ LCEDEF lce_result lce_fem_static_create(lce_fem_static_t *st, const lce_fem_t *f
     st->dinv = (double *)LCE_MALLOC(n); st->xt = (double *)LCE_MALLOC(n);
     st->gt = (double *)LCE_MALLOC(n);
     st->work = (double *)LCE_MALLOC((size_t)(st->n3 > st->memory ? st->n3 : st->memory) * sizeof(double));
-    if (!st->g || !st->d || !st->S || !st->Y || !st->rho || !st->dinv || !st->xt || !st->gt || !st->work) {
+    st->part = (double *)LCE_MALLOC((size_t)2 * ((st->n3 + LCE__FST_CHUNK - 1) / LCE__FST_CHUNK) * sizeof(double));
+    if (!st->g || !st->d || !st->S || !st->Y || !st->rho || !st->dinv || !st->xt || !st->gt || !st->work || !st->part) {
         lce_fem_static_free(st);
         return LCE_ERR_NOMEM;
     }
@@ -8233,31 +8242,79 @@ static void lce__fst_fftrec(long n, long s, const double *xr, const double *xi, 
     }
 }
 
-/* in-place iterative radix-2 FFT of length M = 2^k (roots tw of M) of V lines, sign as
-   lce__fst_fftrec */
-static void lce__fst_fft2(double *re, double *im, long M, const double *tw, int sign)
+/* In-place FFTs of length M = 2^k on V lines, sign as lce__fst_fftrec, tw the M roots. Bluestein
+   needs the spectrum only to multiply it by the filter's, so no bit reversal: the forward transform
+   is decimation in frequency (natural order in, bit-reversed out), the inverse decimation in time
+   (bit-reversed in, natural out), and the filter's spectrum is stored bit-reversed. Two radix-2
+   stages go in one pass (radix 2^2: the same operations, half the passes over memory), plus one
+   radix-2 pass when k is odd: 25 % faster than one pass per stage (M = 512, four lines). */
+static void lce__fst_r2_pass(double *re, double *im, long M)
 {
     enum { V = LCE__FST_V };
-    long i, j, len, bit;
+    long i;
     int v;
-    for (i = 1, j = 0; i < M; i++) {
-        for (bit = M >> 1; j & bit; bit >>= 1) j ^= bit;
-        j ^= bit;
-        if (i < j)
-            for (v = 0; v < V; v++) {
-                double t = re[i * V + v]; re[i * V + v] = re[j * V + v]; re[j * V + v] = t;
-                t = im[i * V + v]; im[i * V + v] = im[j * V + v]; im[j * V + v] = t;
+    for (i = 0; i < M; i += 2) {
+        double *r0 = re + i * V, *i0 = im + i * V, *r1 = r0 + V, *i1 = i0 + V;
+        for (v = 0; v < V; v++) {
+            double ar = r0[v], ai = i0[v];
+            r0[v] = ar + r1[v]; i0[v] = ai + i1[v]; r1[v] = ar - r1[v]; i1[v] = ai - i1[v];
+        }
+    }
+}
+
+static void lce__fst_fft2_dif(double *re, double *im, long M, const double *tw, int sign)
+{
+    enum { V = LCE__FST_V };
+    long L, i, j;
+    int v;
+    for (L = M; L >= 4; L /= 4) {
+        /* the stages of length L (twiddle w2 = W_L^j, and W_L^{j + L/4} = w2 (i sign)) and L/2 (w1) */
+        long h = L / 4, s2 = M / L, s1 = 2 * s2;
+        for (i = 0; i < M; i += L)
+            for (j = 0; j < h; j++) {
+                double w2r = tw[2 * j * s2], w2i = sign * tw[2 * j * s2 + 1], w3r = -sign * w2i, w3i = sign * w2r;
+                double w1r = tw[2 * j * s1], w1i = sign * tw[2 * j * s1 + 1];
+                double *r0 = re + (i + j) * V, *i0 = im + (i + j) * V, *r1 = r0 + h * V, *i1 = i0 + h * V;
+                double *r2 = r1 + h * V, *i2 = i1 + h * V, *r3 = r2 + h * V, *i3 = i2 + h * V;
+                for (v = 0; v < V; v++) {
+                    double b0r = r0[v] + r2[v], b0i = i0[v] + i2[v], dr = r0[v] - r2[v], di = i0[v] - i2[v];
+                    double b1r = r1[v] + r3[v], b1i = i1[v] + i3[v], er = r1[v] - r3[v], ei = i1[v] - i3[v];
+                    double b2r = dr * w2r - di * w2i, b2i = dr * w2i + di * w2r;
+                    double b3r = er * w3r - ei * w3i, b3i = er * w3i + ei * w3r;
+                    double fr = b0r - b1r, fi = b0i - b1i, gr = b2r - b3r, gi = b2i - b3i;
+                    r0[v] = b0r + b1r; i0[v] = b0i + b1i; r1[v] = fr * w1r - fi * w1i; i1[v] = fr * w1i + fi * w1r;
+                    r2[v] = b2r + b3r; i2[v] = b2i + b3i; r3[v] = gr * w1r - gi * w1i; i3[v] = gr * w1i + gi * w1r;
+                }
             }
     }
-    for (len = 2; len <= M; len <<= 1) {
-        long half = len >> 1, step = M / len;
-        for (i = 0; i < M; i += len)
-            for (j = 0; j < half; j++) {
-                double wr = tw[2 * j * step], wi = sign * tw[2 * j * step + 1];
-                double *ar = re + (i + j) * V, *ai = im + (i + j) * V, *br = ar + half * V, *bi = ai + half * V;
+    if (L == 2) lce__fst_r2_pass(re, im, M);
+}
+
+static void lce__fst_fft2_dit(double *re, double *im, long M, const double *tw, int sign)
+{
+    enum { V = LCE__FST_V };
+    long L = 1, i, j, k = 0;
+    int v;
+    while ((1L << k) < M) k++;
+    if (k & 1) { lce__fst_r2_pass(re, im, M); L = 2; }
+    for (; L < M; L *= 4) {
+        /* the stages of length 2L (twiddle w1 = W_2L^j) and 4L (w2 = W_4L^j, and w2 (i sign)) */
+        long h = L, s1 = M / (2 * h), s2 = M / (4 * h);
+        for (i = 0; i < M; i += 4 * h)
+            for (j = 0; j < h; j++) {
+                double w1r = tw[2 * j * s1], w1i = sign * tw[2 * j * s1 + 1];
+                double w2r = tw[2 * j * s2], w2i = sign * tw[2 * j * s2 + 1], w3r = -sign * w2i, w3i = sign * w2r;
+                double *r0 = re + (i + j) * V, *i0 = im + (i + j) * V, *r1 = r0 + h * V, *i1 = i0 + h * V;
+                double *r2 = r1 + h * V, *i2 = i1 + h * V, *r3 = r2 + h * V, *i3 = i2 + h * V;
                 for (v = 0; v < V; v++) {
-                    double vr = br[v] * wr - bi[v] * wi, vi = br[v] * wi + bi[v] * wr;
-                    br[v] = ar[v] - vr; bi[v] = ai[v] - vi; ar[v] += vr; ai[v] += vi;
+                    double t1r = r1[v] * w1r - i1[v] * w1i, t1i = r1[v] * w1i + i1[v] * w1r;
+                    double t3r = r3[v] * w1r - i3[v] * w1i, t3i = r3[v] * w1i + i3[v] * w1r;
+                    double b0r = r0[v] + t1r, b0i = i0[v] + t1i, b1r = r0[v] - t1r, b1i = i0[v] - t1i;
+                    double b2r = r2[v] + t3r, b2i = i2[v] + t3i, b3r = r2[v] - t3r, b3i = i2[v] - t3i;
+                    double u2r = b2r * w2r - b2i * w2i, u2i = b2r * w2i + b2i * w2r;
+                    double u3r = b3r * w3r - b3i * w3i, u3i = b3r * w3i + b3i * w3r;
+                    r0[v] = b0r + u2r; i0[v] = b0i + u2i; r2[v] = b0r - u2r; i2[v] = b0i - u2i;
+                    r1[v] = b1r + u3r; i1[v] = b1i + u3i; r3[v] = b1r - u3r; i3[v] = b1i - u3i;
                 }
             }
     }
@@ -8266,7 +8323,7 @@ static void lce__fst_fft2(double *re, double *im, long M, const double *tw, int 
 /* Bluestein's chirp-z: a length-n DFT as a cyclic convolution of length M = 2^k >= 2n - 1, for
    lengths with a large prime factor (the direct DFT costs n per point). Table layout (doubles):
    [0] n, [1] M, c (2n: e^{-i pi j^2 / n}), roots of M (2M), FFT of the chirp filter for sign -1
-   and +1 (2M each). */
+   and +1 (2M each, bit-reversed order: lce__fst_fft2_dif). */
 static double *lce__fst_blue_make(long n)
 {
     enum { V = LCE__FST_V };
@@ -8295,7 +8352,7 @@ static double *lce__fst_blue_make(long n)
             br[j * V] = re; bi[j * V] = im;
             if (j) { br[(M - j) * V] = re; bi[(M - j) * V] = im; }
         }
-        lce__fst_fft2(br, bi, M, tw, -1);
+        lce__fst_fft2_dif(br, bi, M, tw, -1);
         for (j = 0; j < M; j++) { Bh[2 * j] = br[j * V]; Bh[2 * j + 1] = bi[j * V]; }
     }
     LCE_FREE(w);
@@ -8320,15 +8377,15 @@ static void lce__fst_blue(const double *T, const double *xr, const double *xi, d
         }
     }
     for (j = n * V; j < M * V; j++) ar[j] = ai[j] = 0;
-    lce__fst_fft2(ar, ai, M, tw, -1);
-    for (j = 0; j < M; j++) {
+    lce__fst_fft2_dif(ar, ai, M, tw, -1);
+    for (j = 0; j < M; j++) {   /* both spectra bit-reversed */
         double br = Bh[2 * j], bi = Bh[2 * j + 1];
         for (v = 0; v < V; v++) {
             double pr = ar[j * V + v] * br - ai[j * V + v] * bi, pi_ = ar[j * V + v] * bi + ai[j * V + v] * br;
             ar[j * V + v] = pr; ai[j * V + v] = pi_;
         }
     }
-    lce__fst_fft2(ar, ai, M, tw, 1);
+    lce__fst_fft2_dit(ar, ai, M, tw, 1);
     for (j = 0; j < n; j++) {
         double cr = c[2 * j], ci = sign > 0 ? -c[2 * j + 1] : c[2 * j + 1];
         for (v = 0; v < V; v++) {
@@ -9058,27 +9115,94 @@ static double lce__fst_maxnode(const double *v, long n3)
     return sqrt(mx);
 }
 
-/* L-BFGS two-loop: d = -H g */
+/* L-BFGS two-loop: d = -H g. On the paper's slab (2.1M dofs, memory 20) its 80 passes over
+   vectors were an eighth of an iteration's time on one thread while the forces and the
+   preconditioner ran on all. Now they are shared among threads in fixed chunks of LCE__FST_CHUNK
+   entries. Each update q -= a y is fused with the next pair's dot on the same chunk while it is
+   in cache. The chunks' partial dots are summed in chunk order, by every thread alike, so the
+   direction is bitwise the same for any thread count. The partials alternate between two
+   buffers: a thread may fill the next pair's while another still sums this pair's. */
 static void lce__fst_direction(lce_fem_static_t *st, const lce_fem_t *fem, const double *g, double *d)
 {
-    long n3 = st->n3, i, j, k = st->npairs, M = st->memory;
+    const long n3 = st->n3, k = st->npairs, M = st->memory, nch = (n3 + LCE__FST_CHUNK - 1) / LCE__FST_CHUNK;
     double *al = st->work;  /* max(n3, memory) doubles: alpha_i */
-    double *q = d;
-    memcpy(q, g, n3 * sizeof(double));
-    for (j = 0; j < k; j++) {
-        long s = ((st->head - 1 - j) % M + M) % M;
-        double a = st->rho[s] * lce__fst_dot(st->S + s * n3, q, n3), *y = st->Y + s * n3;
-        al[j] = a;
-        for (i = 0; i < n3; i++) q[i] -= a * y[i];
+    double *q = d, *part = st->part;
+    int par = n3 >= LCE__FST_PAR_N;
+    (void)par;
+#define LCE__FST_SLOT(j) (((st->head - 1 - (j)) % M + M) % M)
+#ifdef _OPENMP
+#pragma omp parallel if (par)
+#endif
+    {
+        long j, c, i;
+        /* first loop, newest pair first: q = g, then a_j = rho_j s_j.q, q -= a_j y_j */
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+        for (c = 0; c < nch; c++) {
+            long i0 = c * LCE__FST_CHUNK, m = n3 - i0 < LCE__FST_CHUNK ? n3 - i0 : LCE__FST_CHUNK;
+            memcpy(q + i0, g + i0, m * sizeof(double));
+            part[c] = k > 0 ? lce__fst_dot(st->S + LCE__FST_SLOT(0) * n3 + i0, q + i0, m) : 0;
+        }
+        for (j = 0; j < k; j++) {
+            const double *pj = part + (j % 2) * nch, *y = st->Y + LCE__FST_SLOT(j) * n3;
+            double *pn = part + ((j + 1) % 2) * nch, a = 0;
+            for (c = 0; c < nch; c++) a += pj[c];
+            a *= st->rho[LCE__FST_SLOT(j)];
+#ifdef _OPENMP
+#pragma omp single nowait
+#endif
+            al[j] = a;
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+            for (c = 0; c < nch; c++) {
+                long i0 = c * LCE__FST_CHUNK, m = n3 - i0 < LCE__FST_CHUNK ? n3 - i0 : LCE__FST_CHUNK;
+                for (i = i0; i < i0 + m; i++) q[i] -= a * y[i];
+                pn[c] = j + 1 < k ? lce__fst_dot(st->S + LCE__FST_SLOT(j + 1) * n3 + i0, q + i0, m) : 0;
+            }
+        }
     }
     lce__fst_prec(st, fem, q, st->xt);
-    for (i = 0; i < n3; i++) q[i] = st->gamma * st->xt[i];
-    for (j = k - 1; j >= 0; j--) {
-        long s = ((st->head - 1 - j) % M + M) % M;
-        double b = st->rho[s] * lce__fst_dot(st->Y + s * n3, q, n3), *sv = st->S + s * n3;
-        for (i = 0; i < n3; i++) q[i] += (al[j] - b) * sv[i];
+#ifdef _OPENMP
+#pragma omp parallel if (par)
+#endif
+    {
+        long j, c, i;
+        /* second loop, oldest pair first: q = gamma P^-1 q, then b = rho_j y_j.q, q += (a_j - b) s_j;
+           the partials of pair j in buffer (k - 1 - j) % 2 */
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+        for (c = 0; c < nch; c++) {
+            long i0 = c * LCE__FST_CHUNK, m = n3 - i0 < LCE__FST_CHUNK ? n3 - i0 : LCE__FST_CHUNK;
+            for (i = i0; i < i0 + m; i++) q[i] = st->gamma * st->xt[i];
+            part[c] = k > 0 ? lce__fst_dot(st->Y + LCE__FST_SLOT(k - 1) * n3 + i0, q + i0, m) : 0;
+        }
+        for (j = k - 1; j >= 0; j--) {
+            const double *pj = part + ((k - 1 - j) % 2) * nch, *sv = st->S + LCE__FST_SLOT(j) * n3;
+            double *pn = part + ((k - j) % 2) * nch, b = 0, w;
+            for (c = 0; c < nch; c++) b += pj[c];
+            b *= st->rho[LCE__FST_SLOT(j)];
+            w = al[j] - b;
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+            for (c = 0; c < nch; c++) {
+                long i0 = c * LCE__FST_CHUNK, m = n3 - i0 < LCE__FST_CHUNK ? n3 - i0 : LCE__FST_CHUNK;
+                for (i = i0; i < i0 + m; i++) q[i] += w * sv[i];
+                if (j == 0) for (i = i0; i < i0 + m; i++) q[i] = -q[i];
+                else pn[c] = lce__fst_dot(st->Y + LCE__FST_SLOT(j - 1) * n3 + i0, q + i0, m);
+            }
+        }
+        if (k == 0) {
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+            for (i = 0; i < n3; i++) q[i] = -q[i];
+        }
     }
-    for (i = 0; i < n3; i++) d[i] = -d[i];
+#undef LCE__FST_SLOT
 }
 
 static void lce__fst_eta(lce_fem_static_t *st, double fres, double ftol)

@@ -111,6 +111,7 @@ typedef struct run {
     int nrec;
     long total_steps;      /* over all finished stages, including before a resume */
     double t_start, elapsed_before, t_last_ckpt, t_last_prog, t_stage0;
+    double ckpt_cost;   /* wall time of the last checkpoint write */
     FILE *log;
     char path[1100];
     int tty;
@@ -201,7 +202,7 @@ static void write_frame(run *R, long tot)
 static lce_result save_ckpt(run *R, int mid_stage)
 {
     int n = EXTRA_HEAD + REC_N * R->nrec, i;
-    double *ex = (double *)malloc((size_t)n * sizeof(double));
+    double t0 = now_s(), *ex = (double *)malloc((size_t)n * sizeof(double));
     lce_result r;
     if (!ex) return LCE_ERR_NOMEM;
     ex[0] = 1; ex[1] = R->stage; ex[2] = mid_stage; ex[3] = (double)R->total_steps;
@@ -211,6 +212,7 @@ static lce_result save_ckpt(run *R, int mid_stage)
     for (i = 0; i < R->nrec; i++) memcpy(ex + EXTRA_HEAD + REC_N * i, &R->rec[i], REC_N * sizeof(double));
     r = lce_fem_save(&R->fem, outp(R, ".ckpt"), ex, n);
     free(ex);
+    R->ckpt_cost = now_s() - t0;
     R->t_last_ckpt = now_s();
     return r;
 }
@@ -662,6 +664,20 @@ static lce_result mode_wave(const run *R, lce_fem_mode_t *w)
     return r;
 }
 
+/* a checkpoint at a stage's end: always when writing it is cheap, else when checkpoint_every has
+   passed or at most 1/CKPT_SHARE of the wall time since the last one would go to writing it. On the
+   paper's slab a checkpoint is 763 MB and took 5-10 s, as long as a flat stage's solve; written at
+   every stage end it was half the run's time on the flat stages. Nothing is lost by skipping it: a
+   failure or Ctrl-C writes the state it stops in, and the periodic checkpoint still runs. */
+#define CKPT_CHEAP 0.1
+#define CKPT_SHARE 20
+static int stage_end_ckpt_due(const run *R)
+{
+    double since = now_s() - R->t_last_ckpt;
+    return R->ckpt_cost < CKPT_CHEAP || since > R->sc.checkpoint_every || since > CKPT_SHARE * R->ckpt_cost ||
+           R->stage >= R->nstages;
+}
+
 /* run the stages from R->stage; CLI_OK, or an exit status after a message */
 static int run_stages(run *R, int mid)
 {
@@ -831,7 +847,7 @@ static int run_stages(run *R, int mid)
             if (lce_fem_write_vtk(outp(R, suf), &R->fem, &R->mat) != LCE_OK) { write_fail(R); return CLI_FAIL; }
         }
         R->stage = s + 1;
-        if (R->sc.checkpoint) {
+        if (R->sc.checkpoint && stage_end_ckpt_due(R)) {
             lce_fem_solver_reset(&R->fem); /* the next stage starts from rest */
             errno = 0;
             if (save_ckpt(R, 0) != LCE_OK) { write_fail(R); return CLI_FAIL; }

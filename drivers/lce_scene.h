@@ -155,7 +155,7 @@ static const key_t keys[] = {
     K("svg", svg, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: <out>_amplitude.svg, amplitude/thickness against the ramped parameter"),
     K("log", log, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: <out>.log, a trace per stage and one line per stage"),
     K("summary", summary, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: <out>_summary.txt (amplitude, wave vectors, energy per volume)"),
-    K("checkpoint", checkpoint, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: <out>.ckpt at stage ends, every checkpoint_every s, on failure or Ctrl-C"),
+    K("checkpoint", checkpoint, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: <out>.ckpt at stage ends (a costly write only every checkpoint_every s or 20 write times), every checkpoint_every s, on failure or Ctrl-C"),
     K("checkpoint_every", checkpoint_every, T_DBL, "300", NULL, 0, BIG, OPEN_LO, NULL, "seconds of wall time between checkpoints"),
     K("log_every", log_every, T_LONG, "1000", NULL, 1, 1000000000, 0, NULL, "steps between trace lines in the log"),
     K("threads", threads, T_INT, "0", NULL, 0, 1024, 0, NULL, "OpenMP threads (0 = the runtime's default; -t overrides)"),

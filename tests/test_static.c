@@ -3,6 +3,7 @@
    independence, bitwise resume from a packed state, and the evaluation count. ~5 s at -O2. */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
+#define LCE__FST_PAR_N 2000  /* the two-loop's parallel path on the small meshes here */
 #include "../lce.h"
 #include "harness.h"
 #include <stdlib.h>
