@@ -666,8 +666,8 @@ static lce_result mode_wave(const run *R, lce_fem_mode_t *w)
 
 /* a checkpoint at a stage's end: always when writing it is cheap, else when checkpoint_every has
    passed or at most 1/CKPT_SHARE of the wall time since the last one would go to writing it. On the
-   paper's slab a checkpoint is 763 MB and took 5-10 s, as long as a flat stage's solve; written at
-   every stage end it was half the run's time on the flat stages. Nothing is lost by skipping it: a
+   paper's slab a checkpoint is 750 MB and takes 4.4-5.2 s to write, about a flat stage's solve; at
+   every stage end that was a third of the flat stages' time. Nothing is lost by skipping it: a
    failure or Ctrl-C writes the state it stops in, and the periodic checkpoint still runs. */
 #define CKPT_CHEAP 0.1
 #define CKPT_SHARE 20
