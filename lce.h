@@ -7657,8 +7657,9 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
      A flat state past its instability is a saddle: without a perturbation at the stage start the
      solver converges onto it (it removes noise far better than damped dynamics does), so a
      ramp needs noise at each stage (lce-fem's noise_each_stage = 1) to crease.
-   DETERMINISM. Vector operations are serial, in node order; lce_fem_forces is bitwise
-     thread-independent, so the iterates are too (tested for 1 and 2 threads).
+   DETERMINISM. Vector operations are serial, in node order, except the two-loop's, which run in
+     fixed chunks summed in chunk order; lce_fem_forces is bitwise thread-independent, so the
+     iterates are too (tested for 1 and 2 threads).
    RESUME. All of the iteration's state is in lce_fem_static_t (and fem->u, fem->steps);
      lce_fem_static_pack with memory = 1 gives a bitwise resume (tested). Packed without memory
      the resumed run starts its memory afresh (then it equals an uninterrupted run only if that
@@ -9225,8 +9226,8 @@ static void lce__fst_eta(lce_fem_static_t *st, double fres, double ftol)
     st->eta_evals = -1;
     if (st->nsamp >= 2 && st->evals > st->samp_e[h]) {
         double rate = (st->samp_l[h] - l) / (st->evals - st->samp_e[h]);
-        if (rate > 0) st->eta_evals = (l - log10(ftol)) / rate;
-        if (st->eta_evals < 0) st->eta_evals = 0;
+        /* no decrease over that half (a crease nucleating): unknown, not "none left" */
+        if (rate > 0) st->eta_evals = fmax(0.0, (l - log10(ftol)) / rate);
     }
 }
 

@@ -810,6 +810,28 @@ static void test_lowest_mode_flat(void)
     CHECK(lam[0] > 0 && lam[1] < 0);
 }
 
+/* the time-left estimate: linear convergence extrapolated to ftol; a stalled residual (a crease
+   nucleating) is "unknown" (-1), never "none left" (0, which made the progress line show only the
+   other stages' time); a residual below ftol leaves 0 */
+static void test_eta(void)
+{
+    lce_fem_static_t st;
+    int i;
+    memset(&st, 0, sizeof st);
+    lce_fem_static_reset(&st);
+    for (i = 0; i < 40; i++) { st.iter = i; st.evals = i + 1; lce__fst_eta(&st, pow(10.0, -0.1 * i), 1e-8); }
+    /* best residual 10^-3.9 after 40 evaluations at a decade per 10: 41 more to 1e-8 */
+    CHECK_MSG(fabs(st.eta_evals - 41) < 1e-6, "decreasing: eta %g evaluations (41)", st.eta_evals);
+    memset(&st, 0, sizeof st);
+    lce_fem_static_reset(&st);
+    for (i = 0; i < 40; i++) { st.iter = i; st.evals = i + 1; lce__fst_eta(&st, 1.0 + 0.01 * i, 1e-8); }
+    CHECK_MSG(st.eta_evals == -1, "stalled: eta %g evaluations (unknown, -1)", st.eta_evals);
+    memset(&st, 0, sizeof st);
+    lce_fem_static_reset(&st);
+    for (i = 0; i < 40; i++) { st.iter = i; st.evals = i + 1; lce__fst_eta(&st, pow(10.0, -0.3 * i), 1e-8); }
+    CHECK_MSG(st.eta_evals == 0, "below ftol: eta %g evaluations (0)", st.eta_evals);
+}
+
 int main(void)
 {
     test_fft();
@@ -820,6 +842,7 @@ int main(void)
     test_inverted_trial();
     test_forces_only();
     test_threads();
+    test_eta();
     test_resume_and_count(0);
     test_resume_and_count(1);
     test_fourier_measured();
