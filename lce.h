@@ -1,4 +1,4 @@
-/* lce.h - v0.10.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.10.1 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -103,6 +103,9 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.10.1 The static solver per iteration: Bluestein's FFTs without bit reversal, two radix-2
+            stages per pass; the L-BFGS two-loop in parallel (fixed chunks, bitwise
+            thread-independent); a stalled residual's time left is unknown, not zero.
      0.10.0 The Fourier preconditioner's blocks measured (fourier_measured: the flat slab's
             stiffness stencil by force differences; exact on the Kuhn split).
      0.9.0  Stability of an equilibrium: lce_fem_lowest_mode (LOBPCG on K x = lambda M x, K v by
@@ -143,8 +146,8 @@
 
 #define LCE_VERSION_MAJOR 0
 #define LCE_VERSION_MINOR 10
-#define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.10.0"
+#define LCE_VERSION_PATCH 1
+#define LCE_VERSION_STRING "0.10.1"
 
 #include <stddef.h>
 #include <stdint.h>
