@@ -1,10 +1,10 @@
 /* The drivers against bad input, one case per class of bad input (docs/VALIDATION.md, "Drivers:
    bad input, outputs and the first run", lists them): each case checks the exit status (0 ok, 1
    bad input, 2 usage, 3 I/O or numerical failure, 130 interrupted), that the message names the
-   option or file:line, and that
-   no sanitizer spoke. Also: resume equals an uninterrupted run (also when the interrupted stage
-   then hits max_steps), every shipped scene passes lce-fem --check, and make install/uninstall.
-   Runs in a few seconds; everything is written into a fresh temporary directory. */
+   option or file:line, and that no sanitizer spoke. Also: resume equals an uninterrupted run
+   (also when the interrupted stage then hits max_steps), every shipped scene passes lce-fem
+   --check, and make install/uninstall. Runs in a few seconds; everything is written into a
+   fresh temporary directory. */
 #include "drv.h"
 #include "harness.h"
 #include <math.h>
