@@ -9119,6 +9119,12 @@ static double lce__fst_maxnode(const double *v, long n3)
     return sqrt(mx);
 }
 
+/* entries in chunk c of a vector of n (the last chunk may be short) */
+static long lce__fst_chunk_len(long c, long n)
+{
+    return n - c * LCE__FST_CHUNK < LCE__FST_CHUNK ? n - c * LCE__FST_CHUNK : LCE__FST_CHUNK;
+}
+
 /* L-BFGS two-loop: d = -H g. On the paper's slab (2.1M dofs, memory 20) its 80 passes over
    vectors were an eighth of an iteration's time on one thread while the forces and the
    preconditioner ran on all. Now they are shared among threads in fixed chunks of LCE__FST_CHUNK
@@ -9144,7 +9150,7 @@ static void lce__fst_direction(lce_fem_static_t *st, const lce_fem_t *fem, const
 #pragma omp for schedule(static)
 #endif
         for (c = 0; c < nch; c++) {
-            long i0 = c * LCE__FST_CHUNK, m = n3 - i0 < LCE__FST_CHUNK ? n3 - i0 : LCE__FST_CHUNK;
+            long i0 = c * LCE__FST_CHUNK, m = lce__fst_chunk_len(c, n3);
             memcpy(q + i0, g + i0, m * sizeof(double));
             part[c] = k > 0 ? lce__fst_dot(st->S + LCE__FST_SLOT(0) * n3 + i0, q + i0, m) : 0;
         }
@@ -9161,7 +9167,7 @@ static void lce__fst_direction(lce_fem_static_t *st, const lce_fem_t *fem, const
 #pragma omp for schedule(static)
 #endif
             for (c = 0; c < nch; c++) {
-                long i0 = c * LCE__FST_CHUNK, m = n3 - i0 < LCE__FST_CHUNK ? n3 - i0 : LCE__FST_CHUNK;
+                long i0 = c * LCE__FST_CHUNK, m = lce__fst_chunk_len(c, n3);
                 for (i = i0; i < i0 + m; i++) q[i] -= a * y[i];
                 pn[c] = j + 1 < k ? lce__fst_dot(st->S + LCE__FST_SLOT(j + 1) * n3 + i0, q + i0, m) : 0;
             }
@@ -9179,7 +9185,7 @@ static void lce__fst_direction(lce_fem_static_t *st, const lce_fem_t *fem, const
 #pragma omp for schedule(static)
 #endif
         for (c = 0; c < nch; c++) {
-            long i0 = c * LCE__FST_CHUNK, m = n3 - i0 < LCE__FST_CHUNK ? n3 - i0 : LCE__FST_CHUNK;
+            long i0 = c * LCE__FST_CHUNK, m = lce__fst_chunk_len(c, n3);
             for (i = i0; i < i0 + m; i++) q[i] = st->gamma * st->xt[i];
             part[c] = k > 0 ? lce__fst_dot(st->Y + LCE__FST_SLOT(k - 1) * n3 + i0, q + i0, m) : 0;
         }
@@ -9193,7 +9199,7 @@ static void lce__fst_direction(lce_fem_static_t *st, const lce_fem_t *fem, const
 #pragma omp for schedule(static)
 #endif
             for (c = 0; c < nch; c++) {
-                long i0 = c * LCE__FST_CHUNK, m = n3 - i0 < LCE__FST_CHUNK ? n3 - i0 : LCE__FST_CHUNK;
+                long i0 = c * LCE__FST_CHUNK, m = lce__fst_chunk_len(c, n3);
                 for (i = i0; i < i0 + m; i++) q[i] += w * sv[i];
                 if (j == 0) for (i = i0; i < i0 + m; i++) q[i] = -q[i];
                 else pn[c] = lce__fst_dot(st->Y + LCE__FST_SLOT(j - 1) * n3 + i0, q + i0, m);
