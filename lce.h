@@ -9519,35 +9519,40 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
     if (fem->h[2] < hmin) hmin = fem->h[2];
     lce__fst_precond(fem, m, so.precond == 1, st->dinv);
     st->fourier = 0; st->blocks = 0;
-    if ((so.precond == 2 || so.precond == 3 || so.precond == 5) && st->method != LCE_FEM_STATIC_FIRE2) {
-        r = lce__fst_fourier_setup(st, fem, m, so.fourier_measured, &fev);
-        if (st->fourier_resume) fev = 0;   /* counted by the interrupted call */
-        st->fourier_resume = 0;
-        if (r != LCE_OK) goto done;
-    }
-    if ((so.precond == 3 || so.precond == 4) && st->method != LCE_FEM_STATIC_FIRE2) {
-        r = lce__fst_blocks_setup(st, fem, m);
-        if (r != LCE_OK) goto done;
-    }
     if (so.energy == 0) st->force_mode = 1;
     memset(&s, 0, sizeof s);
     memset(fem->v, 0, n3 * sizeof(double));
     fem->fail.why = LCE_OK; fem->fail.tet = -1;
     ev0 = st->evals; step0 = fem->steps;
-    st->evals += fev; fem->steps += fev;   /* the measured Fourier blocks' evaluations */
     st->ntan = 0; st->tanq_max = so.tangent_modes;
-    if (so.precond == 5 && st->method != LCE_FEM_STATIC_FIRE2) {
-        long ev = 0;
-        r = lce__fst_tangent_setup(st, fem, m, &ev);
-        st->evals += ev; fem->steps += ev;
-        if (r != LCE_OK) goto done;
-    }
     if (!st->have_g) {
         rf = lce_fem_forces(fem, m, u, gt, &st->E);
         st->evals++; fem->steps++;
         if (rf != LCE_OK) { r = rf; goto done; }   /* the start itself is invalid */
         for (i = 0; i < n3; i++) g[i] = -gt[i];
         st->have_g = 1;
+    }
+    /* a start that is converged already (a stage solved on a thinner slab first, an unloading
+       stage that does not move) needs no preconditioner: the measured blocks and the tangent
+       cost 16-100 evaluations, the test one */
+    if (!(lce__fst_fres(g, n3, scale) < o.ftol)) {
+        if ((so.precond == 2 || so.precond == 3 || so.precond == 5) && st->method != LCE_FEM_STATIC_FIRE2) {
+            r = lce__fst_fourier_setup(st, fem, m, so.fourier_measured, &fev);
+            if (st->fourier_resume) fev = 0;   /* counted by the interrupted call */
+            st->fourier_resume = 0;
+            if (r != LCE_OK) goto done;
+        }
+        if ((so.precond == 3 || so.precond == 4) && st->method != LCE_FEM_STATIC_FIRE2) {
+            r = lce__fst_blocks_setup(st, fem, m);
+            if (r != LCE_OK) goto done;
+        }
+        st->evals += fev; fem->steps += fev;   /* the measured Fourier blocks' evaluations */
+        if (so.precond == 5 && st->method != LCE_FEM_STATIC_FIRE2) {
+            long ev = 0;
+            r = lce__fst_tangent_setup(st, fem, m, &ev);
+            st->evals += ev; fem->steps += ev;
+            if (r != LCE_OK) goto done;
+        }
     }
     for (;;) {
         double fres = lce__fst_fres(g, n3, scale), dphi0, a, Et;

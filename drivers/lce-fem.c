@@ -124,6 +124,11 @@ typedef struct run {
     int frame_failed;      /* a frame could not be written (exit 3 at the end) */
     int interpolated[3];   /* start = a checkpoint of another mesh: its nodes (else 0) */
     double *mode;          /* stability = 1: the lowest mode of the last check (3 nnodes) */
+    lce_fem_t fem_y;       /* presolve = y-mean: the slab one cell thick in y */
+    int fem_y_ok;
+    double *ymean;         /* 3 nx nyt nz: the state's mean over y (by plane parity with nyt = 2) before the presolve */
+    long pre_evals;        /* the current stage's presolve: evaluations (on fem_y), -1 = none */
+    double pre_fres;       /*   and its final residual */
 } run;
 
 /* the stage parameter: the ramped one, or without a ramp f when the scene gives it (a mixture's
@@ -589,10 +594,11 @@ static void run_free(run *R)
 {
     if (R->log) fclose(R->log);
     R->log = NULL;
-    free(R->hbuf); free(R->params); free(R->rec); free(R->mode);
-    R->hbuf = NULL; R->params = NULL; R->rec = NULL; R->mode = NULL;
+    free(R->hbuf); free(R->params); free(R->rec); free(R->mode); free(R->ymean);
+    R->hbuf = NULL; R->params = NULL; R->rec = NULL; R->mode = NULL; R->ymean = NULL;
     if (R->fem_ok) lce_fem_free(&R->fem);
-    R->fem_ok = 0;
+    if (R->fem_y_ok) lce_fem_free(&R->fem_y);
+    R->fem_ok = R->fem_y_ok = 0;
     if (R->table) lce_tab_free(R->table);
     R->table = NULL;
 }
@@ -603,7 +609,7 @@ static int resume_from(run *R, int *mid)
     double ex[EXTRA_HEAD], *all;
     int nex = 0, a;
     lce_result r = lce_fem_load(&R->fem, outp(R, ".ckpt"), ex, EXTRA_HEAD, &nex);
-    if (r != LCE_OK || nex < EXTRA_HEAD || ex[0] != 1 || ex[5] != R->nstages || !(ex[1] >= 0 && ex[1] <= R->nstages) ||
+    if (r != LCE_OK || nex < EXTRA_HEAD || ex[0] != 1 || !(ex[2] == 0 || ex[2] == 1 || ex[2] == 2) || ex[5] != R->nstages || !(ex[1] >= 0 && ex[1] <= R->nstages) ||
         !(ex[6] >= 0 && ex[6] <= R->nstages) || nex != EXTRA_HEAD + REC_N * (int)ex[6]) {
         cli_err("cannot resume from %s: %s", R->path,
                 r == LCE_ERR_IO ? strerror(errno ? errno : ENOENT) : r != LCE_OK ? lce_result_string(r) : "written by a different scene/protocol");
@@ -613,7 +619,7 @@ static int resume_from(run *R, int *mid)
     if (!all) { cli_err("out of memory"); return CLI_FAIL; }
     r = lce_fem_load(&R->fem, R->path, all, nex, &nex);
     if (r != LCE_OK) { free(all); cli_err("cannot resume from %s: %s", R->path, lce_result_string(r)); return CLI_FAIL; }
-    R->stage = (int)ex[1]; *mid = ex[2] != 0; R->total_steps = (long)ex[3];
+    R->stage = (int)ex[1]; *mid = (int)ex[2]; R->total_steps = (long)ex[3];
     R->elapsed_before = ex[4]; R->nrec = (int)ex[6];
     R->method = LCE_FEM_DAMPED;
     R->tangent_on = R->sc.precond == PRECOND_TANGENT || ex[7] >= 100;
@@ -678,6 +684,98 @@ static int stage_end_ckpt_due(const run *R)
            R->stage >= R->nstages;
 }
 
+/* presolve = y-mean. A state uniform along y is an equilibrium of the full slab exactly when it
+   is one of the slab one cell thick in y with the same nx, nz and spacings: around every node of
+   a y-column lie that thin slab's tetrahedra, displaced alike, so the forces are its forces. The
+   mirrored split alternates its cells along y, so there the thin slab is two cells thick (one
+   period of the split; ny even) and "uniform" means of period two cells. On such states (the NH crease under lambda_s along n0 = x: its creases run along
+   y) a stage is a problem of nx nz nodes, not nx ny nz. So each stage first solves the thin slab
+   from the y-mean of the state, at 1/ny of the cost per evaluation, and the state's mean is
+   replaced by that solution while its variation along y is kept. The full slab's solve then
+   starts converged where the state is uniform along y, and corrects the rest where it is not (a
+   variation along y that grows, a crease that is not straight); it alone decides convergence.
+   What the presolve cannot do is leave the y-uniform states: a y-uniform equilibrium that is
+   unstable to variations along y stays, as it would in the full slab's solve from an exactly
+   y-uniform start (stability = 1 checks it). Measured: docs/VALIDATION.md, "presolve". */
+#define PRESOLVE_FTOL 0.1  /* the thin slab to ftol/10: the full slab then starts below ftol */
+
+static int presolve_monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
+{
+    run *R = (run *)ctx;
+    double t = now_s();
+    if (!(st->energy - st->energy == 0) || !(st->fres - st->fres == 0)) { R->nonfinite = 1; return 1; }
+    if (R->sc.progress && t - R->t_last_prog > (R->tty ? 0.5 : 10.0)) {
+        char el[32];
+        fmt_time(el, sizeof el, R->elapsed_before + t - R->t_start);
+        fprintf(stderr, "%sstage %d/%d %s=%.4f presolve (y-mean, %d x %d x %d) step %ld  res %.2e  elapsed %s   %s",
+                R->tty ? "\r" : "", R->stage + 1, R->nstages, param_name(R), R->params[R->stage], fem->nx, fem->ny, fem->nz,
+                fem->steps, st->fres, el, R->tty ? "" : "\n");
+        fflush(stderr);
+        R->t_last_prog = t;
+    }
+    return g_stop;
+}
+
+/* the presolve of the current stage: LCE_OK or LCE_ERR_NOCONV (R->fem.u moved by the thin slab's
+   solution), LCE_ERR_INTERRUPTED (nothing moved), or another failure of the thin slab (nothing
+   moved) */
+static lce_result presolve_y(run *R, lce_fem_stats_t *st)
+{
+    lce_fem_t *Y = &R->fem_y, *F = &R->fem;
+    lce_fem_solve_options_t o = R->solve;
+    const int nx = F->nx, ny = F->ny, nz = F->nz, nyt = F->split == LCE_FEM_SPLIT_KUHN ? 1 : 2;
+    lce_result r;
+    int i, j, k, c, jt;
+    R->pre_evals = -1;
+    if (!R->fem_y_ok) {
+        lce_fem_mesh_options_t mo = scene_mesh_options(&R->sc);
+        mo.n[1] = nyt;
+        mo.L[1] = F->L[1] * nyt / ny;
+        if (!R->ymean) R->ymean = (double *)malloc(3 * (size_t)nx * nyt * nz * sizeof(double));
+        if (!R->ymean) return LCE_ERR_NOMEM;
+        if ((r = lce_fem_create(Y, &mo)) != LCE_OK) return r;
+        R->fem_y_ok = 1;
+    }
+    memcpy(Y->Fbar, F->Fbar, sizeof Y->Fbar);
+    lce_fem_solver_reset(Y);
+    for (k = 0; k < nz; k++)
+        for (jt = 0; jt < nyt; jt++)
+            for (i = 0; i < nx; i++)
+                for (c = 0; c < 3; c++) {
+                    double m = 0;
+                    for (j = jt; j < ny; j += nyt) m += F->u[3 * lce_fem_node(F, i, j, k) + c];
+                    m /= ny / nyt;
+                    R->ymean[3 * lce_fem_node(Y, i, jt, k) + c] = m;
+                    Y->u[3 * lce_fem_node(Y, i, jt, k) + c] = m;
+                }
+    o.method = LCE_FEM_STATIC;
+    o.ftol = R->sc.ftol * PRESOLVE_FTOL;
+    o.max_steps = R->sc.max_steps;
+    o.monitor = presolve_monitor;
+    o.monitor_ctx = R;
+    o.tangent = R->tangent_on ? 1 : 0;
+    if (!R->tangent_on && R->sc.precond == PRECOND_AUTO && AUTO_TANGENT_AFTER < o.max_steps) o.max_steps = AUTO_TANGENT_AFTER;
+    r = lce_fem_relax(Y, &R->mat, &o, st);
+    if (r == LCE_ERR_NOCONV && !o.tangent && R->sc.precond == PRECOND_AUTO && Y->steps < R->sc.max_steps) {
+        o.tangent = 1; /* as on the full slab: a crease nucleating goes on with the tangent */
+        o.max_steps = R->sc.max_steps - Y->steps;
+        r = lce_fem_relax(Y, &R->mat, &o, st);
+    }
+    if (R->sc.progress && R->tty) fprintf(stderr, "\n");
+    if (r != LCE_OK && r != LCE_ERR_NOCONV) return r;
+    R->pre_evals = Y->steps;
+    R->pre_fres = st->fres;
+    for (k = 0; k < nz; k++)
+        for (jt = 0; jt < nyt; jt++)
+            for (i = 0; i < nx; i++)
+                for (c = 0; c < 3; c++) {
+                    long a = 3 * lce_fem_node(Y, i, jt, k) + c;
+                    double d = Y->u[a] - R->ymean[a];
+                    for (j = jt; j < ny; j += nyt) F->u[3 * lce_fem_node(F, i, j, k) + c] += d;
+                }
+    return r;
+}
+
 /* run the stages from R->stage; CLI_OK, or an exit status after a message */
 static int run_stages(run *R, int mid)
 {
@@ -689,11 +787,13 @@ static int run_stages(run *R, int mid)
         lce_fem_stability_t stab;
         lce_fem_mode_t eig_wave;
         double t0 = now_s(), ampt;
-        int nesc, stab_done;
+        int nesc, stab_done, do_pre;
         R->stage = s;
         R->t_stage0 = t0;
         R->prog_step = -1;
         set_param(R, R->params[s]);
+        do_pre = R->sc.presolve && mid != 1;   /* mid 2: interrupted in the presolve */
+        R->pre_evals = -1;
         if (!mid) {
             lce_fem_solver_reset(&R->fem);
             if (s == 0) {
@@ -717,7 +817,7 @@ static int run_stages(run *R, int mid)
                the Fourier blocks alone are cheaper: docs/VALIDATION.md, "measured Fourier blocks") */
             int flat = amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold;
             R->method = R->sc.solver != SOLVER_AUTO ? R->sc.solver
-                        : (flat || R->fem.contact > 0 || R->sc.precond) ? LCE_FEM_STATIC : LCE_FEM_DAMPED;
+                        : (flat || R->fem.contact > 0 || R->sc.precond || R->sc.presolve) ? LCE_FEM_STATIC : LCE_FEM_DAMPED;
             R->tangent_on = R->sc.precond == PRECOND_TANGENT || (R->sc.precond == PRECOND_AUTO && !flat);
         }
         R->solve.method = (lce_fem_method)R->method;
@@ -728,6 +828,32 @@ static int run_stages(run *R, int mid)
             R->solve.max_steps = AUTO_TANGENT_AFTER - R->fem.steps;
         mid = 0;
         nesc = 0; stab_done = 0;
+        if (do_pre) {
+            lce_fem_stats_t sy;
+            r = presolve_y(R, &sy);
+            if (r == LCE_ERR_INTERRUPTED && R->nonfinite) { nonfinite_msg(R, s); return CLI_FAIL; }
+            if (r == LCE_ERR_INTERRUPTED) {
+                lce_result w = save_ckpt(R, 2);
+                cli_err("interrupted at stage %d/%d (%s = %.4f) in the presolve; %s %s; resume with: lce-fem -r %s",
+                        s + 1, R->nstages, param_name(R), R->params[s],
+                        w == LCE_OK ? "checkpoint written to" : "COULD NOT WRITE", R->path, R->scene_path);
+                if (R->log) fprintf(R->log, "# interrupted at stage %d in the presolve\n", s + 1);
+                return w == LCE_OK ? CLI_INTERRUPTED : CLI_FAIL;
+            }
+            if (r == LCE_ERR_NOMEM) { cli_err("out of memory (presolve)"); return CLI_FAIL; }
+            if (r != LCE_OK && r != LCE_ERR_NOCONV)  /* the full slab's solve starts where the stage did */
+                fprintf(stderr, "lce-fem: stage %d (%s = %.4f): the presolve failed (%s, element %ld of the %d x %d x %d slab); "
+                                "solving the full slab from the stage's start\n",
+                        s + 1, param_name(R), R->params[s], lce_result_string(r), R->fem_y.fail.tet, R->fem_y.nx, R->fem_y.ny, R->fem_y.nz);
+            else {
+                lce_fem_solver_reset(&R->fem);
+                if (R->sc.precond == PRECOND_AUTO && !R->tangent_on && amplitude_over_t(R, R->hbuf) > R->sc.pattern_threshold) {
+                    R->tangent_on = 1;   /* the presolve creased the slab: the full solve on the tangent */
+                    R->solve.tangent = tangent_arg(R);
+                    R->solve.max_steps = stage_budget(R);
+                }
+            }
+        }
     solve_stage:
         r = lce_fem_relax(&R->fem, &R->mat, &R->solve, &st);
         if (R->sc.progress && R->tty) fprintf(stderr, "\n");
@@ -816,11 +942,13 @@ static int run_stages(run *R, int mid)
             return CLI_FAIL;
         }
         if (R->log) {
-            char pre[64] = "";
+            char pre[160] = "";
             if (R->tangent_on && R->sc.tangent_modes == 1) snprintf(pre, sizeof pre, " precond=tangent");
             else if (R->tangent_on && R->sc.tangent_modes == 0) snprintf(pre, sizeof pre, " precond=tangent modes=all");
             else if (R->tangent_on) snprintf(pre, sizeof pre, " precond=tangent modes=%d", R->sc.tangent_modes);
             if (R->sc.fourier && R->method == LCE_FEM_STATIC) snprintf(pre + strlen(pre), sizeof pre - strlen(pre), " fourier=measured");
+            if (R->pre_evals >= 0)
+                snprintf(pre + strlen(pre), sizeof pre - strlen(pre), " presolve_evals=%ld presolve_res=%.2e", R->pre_evals, R->pre_fres);
             char stb[160] = "", esc[24] = "";
             if (nesc) snprintf(esc, sizeof esc, " escaped=%d", nesc);
             if (stab_done)

@@ -37,6 +37,7 @@ typedef struct scene {
                                     lce.h 8.3b), PRECOND_AUTO (the tangent where a crease is) */
     int tangent_modes;           /* with the tangent in 3D: y-Fourier modes q < N in it (0: all) */
     int fourier;                 /* static solver's Fourier blocks: 0 the analytic model, 1 measured */
+    int presolve;                /* 1: each stage solved first on the slab's mean along y (ny = 1) */
     double rho, dt_factor, damping, ftol, ketol, etol;
     long etol_window;
     long max_steps;
@@ -59,7 +60,7 @@ typedef struct scene {
     long stop_after;
     long frame_every;            /* steps between height-map frames (0 = none) */
     double frame_range;          /* colour range +-frame_range of the frames [units of t] */
-    int line[64];                /* line of each key in the file, 0 = not given */
+    int line[80];                /* line of each key in the file, 0 = not given */
     const char *name;            /* the scene file's name (messages) */
 } scene_t;
 
@@ -90,6 +91,7 @@ static const choice_t ch_solver[] = {{"auto", SOLVER_AUTO}, {"damped", LCE_FEM_D
 enum { PRECOND_FOURIER = 0, PRECOND_TANGENT = 1, PRECOND_AUTO = 2 };
 static const choice_t ch_precond[] = {{"fourier", PRECOND_FOURIER}, {"tangent", PRECOND_TANGENT}, {"auto", PRECOND_AUTO}, {NULL, 0}};
 static const choice_t ch_fourier[] = {{"model", 0}, {"measured", 1}, {NULL, 0}};
+static const choice_t ch_presolve[] = {{"none", 0}, {"y-mean", 1}, {NULL, 0}};
 static const choice_t ch_vtk[] = {{"none", 0}, {"final", 1}, {"stages", 2}, {NULL, 0}};
 static const choice_t ch_auto[] = {{"auto", -1}, {NULL, 0}};
 static const choice_t ch_start[] = {{"reference", 0}, {NULL, 0}};
@@ -138,6 +140,7 @@ static const key_t keys[] = {
     K("precond", precond, T_ENUM, "fourier", NULL, 0, 0, 0, ch_precond, "static solver: fourier (the flat slab's stiffness), tangent (the exact tangent, in 3D on the y-invariant fields and Fourier on the rest; rebuilt when the state moves; not with contact; solver = auto then stays static) or auto (static throughout: tangent on a stage that starts patterned, fourier on one that starts flat and the tangent after its first 1000 evaluations)"),
     K("tangent_modes", tangent_modes, T_INT, "1", NULL, 0, 100000, 0, NULL, "with precond = tangent in 3D: the tangent on the y-Fourier modes q < N (1: the y-invariant fields, Fourier on the rest; 0: all ny/2 + 1 modes): more modes, fewer evaluations, each costlier (lce.h 8.3b)"),
     K("fourier", fourier, T_ENUM, "model", NULL, 0, 0, 0, ch_fourier, "static solver: the Fourier preconditioner's blocks from the analytic model of the flat slab (model) or from its stiffness stencil measured by force differences (measured: exact on split = kuhn, the mean over node parities on mirrored; 16 or 61 evaluations per stage, counted; lce.h 8.3b)"),
+    K("presolve", presolve, T_ENUM, "none", NULL, 0, 0, 0, ch_presolve, "y-mean: each stage is solved first on the slab one cell thick in y (two on the mirrored split, ny even), its state the mean over y, the mean replaced by that solution, then the full slab solved from there: the full slab's equilibrium at a fraction 1/ny of the cost where the state is uniform along y (creases along y), else a start the full solve corrects; static solver only"),
     K("etol", etol, T_DBL, "0", NULL, 0, 1, 0, NULL, "static: also converged when E fell by < etol |E| over etol_window evaluations (0 = off; relaxed laws at f = 1)"),
     K("etol_window", etol_window, T_LONG, "500", NULL, 1, 1e9, 0, NULL, "evaluations of the etol window"),
     K("max_steps", max_steps, T_LONG, "200000", NULL, 1, 1000000000, 0, NULL, "step limit per stage (then the stage is logged as not converged)"),
@@ -387,6 +390,12 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
         SCENE_ERR(given(s, "fourier"), "fourier has no effect with precond = tangent and tangent_modes = 0 (the tangent takes every mode)");
     if (!s->precond && given(s, "tangent_modes"))
         SCENE_ERR(given(s, "tangent_modes"), "tangent_modes has no effect without precond = tangent");
+    if (s->presolve && (s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE))
+        SCENE_ERR(given(s, "presolve"), "presolve = y-mean needs the static solver (solver = static or auto), not solver = %s", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
+    if (s->presolve && s->n[1] < 2)
+        SCENE_ERR(given(s, "presolve"), "presolve = y-mean has no effect with ny = %d (the slab is one cell thick in y already)", s->n[1]);
+    if (s->presolve && s->split != LCE_FEM_SPLIT_KUHN && (s->n[1] % 2 || s->n[1] < 4))
+        SCENE_ERR(given(s, "presolve"), "presolve = y-mean on the mirrored split needs an even ny >= 4 (its cells repeat every two planes; ny = %d)", s->n[1]);
     if (s->precond && s->contact > 0)
         SCENE_ERR(given(s, "precond"), "precond = tangent does not combine with contact (the contacts' coupling is not local)");
     if (s->volumetric == LCE_FEM_VOL_ELEMENT && s->vol_element > 0)

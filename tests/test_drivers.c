@@ -115,6 +115,81 @@ static void test_precond_auto(void)
     }
 }
 
+/* presolve = y-mean on a 3D Kuhn slab whose fifth stage nucleates a crease along y: every stage
+   has the E/V and amplitude of the run without it, the presolve is logged on every stage, the
+   unloading stages (no noise, the state uniform along y) start converged on the full slab (one
+   evaluation, against 130-160 without), an interrupted run resumed gives the same summary, and
+   the keys that would have no effect are errors. On the mirrored split (the thin slab two cells
+   thick, ny = 4; creased from the fourth stage): the same E/V, and the unloading stages take less
+   than half the evaluations (282 against 3687 when written) */
+static int presolve_log(const char *name, double *epv, double *amp, long *ev, int *npre)
+{
+    char line[1024];
+    FILE *fp;
+    int n = 0;
+    snprintf(line, sizeof line, "%s/%s", drv_dir, name);
+    fp = fopen(line, "r");
+    CHECK_MSG(fp != NULL, "presolve: no %s", name);
+    *npre = 0;
+    while (fp && fgets(line, sizeof line, fp)) {
+        const char *e = strstr(line, "E/V="), *a = strstr(line, "amp/t="), *v = strstr(line, " evals=");
+        if (strncmp(line, "stage ", 6) != 0 || n >= 16 || !e || !a || !v) continue;
+        epv[n] = atof(e + 4); amp[n] = atof(a + 6); ev[n] = atol(v + 7);
+        *npre += strstr(line, " presolve_evals=") != NULL;
+        n++;
+    }
+    if (fp) fclose(fp);
+    return n;
+}
+
+static void test_presolve(void)
+{
+    const char *sc = "Lx = 0.1\nLz = 0.1\nnx = 20\nnz = 15\nlaw = nh-spont\nprogress = 0\n"
+                     "ramp = lambda_s\nramp_from = 2.3\nramp_to = 2.8\nramp_step = 0.1\nunload = 1\nunload_to = 2.3\n"
+                     "noise = 0.03\nprecond = auto\nfourier = measured\ntangent_modes = 0\nftol = 1e-8\nheight = 0\nsvg = 0\n";
+    const char *split[2] = {"split = kuhn\nny = 3\nLy = 0.015\n", "split = mirrored\nny = 4\nLy = 0.02\n"};
+    char text[2048], name[32];
+    double epv[2][16], amp[2][16];
+    long ev[2][16], un[2];
+    int npre[2], nst[2], k, q, rc, m;
+    for (m = 0; m < 2; m++) {
+        for (k = 0; k < 2; k++) {
+            snprintf(text, sizeof text, "%s%sout = y%d%d\n%s", sc, split[m], m, k, k ? "presolve = y-mean\n" : "");
+            drv_put("y.scene", text, -1);
+            rc = drv_run("$B/lce-fem y.scene");
+            CHECK_MSG(rc == 0 && !drv_sanitizer(), "presolve %d %d: exit %d", m, k, rc);
+            snprintf(name, sizeof name, "y%d%d.log", m, k);
+            nst[k] = presolve_log(name, epv[k], amp[k], ev[k], &npre[k]);
+        }
+        CHECK_MSG(nst[0] == 11 && nst[1] == 11, "presolve %d: %d and %d stage lines, want 11", m, nst[0], nst[1]);
+        CHECK_MSG(npre[0] == 0 && npre[1] == 11, "presolve %d: logged on %d and %d stages, want 0 and 11", m, npre[0], npre[1]);
+        un[0] = un[1] = 0;
+        for (q = 0; q < 11 && q < nst[0] && q < nst[1]; q++) {
+            CHECK_MSG(fabs(epv[1][q] - epv[0][q]) <= 1e-10 * epv[0][q] && fabs(amp[1][q] - amp[0][q]) <= 1e-6,
+                      "presolve %d: stage %d E/V %.12e amp %.6f, without %.12e %.6f", m, q + 1, epv[1][q], amp[1][q], epv[0][q], amp[0][q]);
+            if (q >= 6) { un[0] += ev[0][q]; un[1] += ev[1][q]; }
+            if (q >= 6 && m == 0) CHECK_MSG(ev[1][q] == 1 && ev[0][q] > 50, "presolve: unloading stage %d took %ld evaluations (without %ld)", q + 1, ev[1][q], ev[0][q]);
+        }
+        CHECK_MSG(2 * un[1] < un[0], "presolve %d: the unloading stages took %ld evaluations, without %ld", m, un[1], un[0]);
+        CHECK_MSG(nst[1] > 4 && amp[1][4] > 0.3, "presolve %d: stage 5 not creased (amp %.3f)", m, nst[1] > 4 ? amp[1][4] : -1.0);
+    }
+    /* interrupted in stage 5's full solve, resumed */
+    snprintf(text, sizeof text, "%s%sout = y2\npresolve = y-mean\nstop_after = 250\n", sc, split[0]);
+    drv_put("y.scene", text, -1);
+    rc = drv_run("$B/lce-fem y.scene");
+    CHECK_MSG(rc == 130, "presolve, interrupted: exit %d, want 130", rc);
+    snprintf(text, sizeof text, "%s%sout = y2\npresolve = y-mean\n", sc, split[0]);
+    drv_put("y.scene", text, -1);
+    rc = drv_run("$B/lce-fem -r y.scene");
+    CHECK_MSG(rc == 0 && !drv_sanitizer(), "presolve, resumed: exit %d", rc);
+    summaries_equal("y01_summary.txt", "y2_summary.txt", "presolve, resumed");
+    scene(1, "presolve = y-mean has no effect with ny = 1", "presolve = y-mean\n");
+    drv_put("y.scene", "Lx = 0.1\nLy = 0.02\nLz = 0.1\nnx = 10\nny = 2\nnz = 8\nlaw = nh-spont\nsolver = damped\npresolve = y-mean\n", -1);
+    expect(1, "y.scene:9: presolve = y-mean needs the static solver", "$B/lce-fem y.scene");
+    drv_put("y.scene", "Lx = 0.1\nLy = 0.03\nLz = 0.1\nnx = 10\nny = 3\nnz = 8\nlaw = nh-spont\npresolve = y-mean\n", -1);
+    expect(1, "y.scene:8: presolve = y-mean on the mirrored split needs an even ny", "$B/lce-fem y.scene");
+}
+
 static void test_resume(void)
 {
     char text[4096];
@@ -350,6 +425,7 @@ int main(void)
     /* ---- resume equals an uninterrupted run ---- */
     test_resume();
     test_precond_auto();
+    test_presolve();
 
     /* ---- start = a checkpoint of another mesh: interpolated (mesh sequencing) ---- */
     {

@@ -649,6 +649,10 @@ static void test_tangent(void)
         CHECK_MSG(ev1 + ev2 == ev && memcmp(u1, fem.u, n3 * sizeof(double)) == 0,
                   "tangent resume: %ld + %ld evaluations (unbroken %ld), state %s", ev1, ev2, ev,
                   memcmp(u1, fem.u, n3 * sizeof(double)) ? "differs" : "equal");
+        /* a converged start: the one evaluation that tests it, no tangent built (76-91 more) */
+        lce_fem_static_reset(&B);
+        CHECK(lce_fem_minimize(&fem, &m, &so, &sp, &B, &st, &ev2) == LCE_OK);
+        CHECK_MSG(ev2 == 1 && st.converged && B.ntan == 0, "a converged start: %ld evaluations, tangent %s", ev2, B.ntan ? "built" : "not built");
         lce_fem_static_free(&S); lce_fem_static_free(&B);
         free(v); free(fp); free(fm); free(up); free(Kv); free(w); free(u1); free(buf);
         lce_fem_free(&fem);
