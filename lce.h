@@ -1,4 +1,4 @@
-/* lce.h - v0.10.1 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.11.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -103,6 +103,9 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.11.0 The static solver tests its start before it builds a preconditioner: a converged
+            start costs one evaluation (a stage presolved on a thinner slab, lce-fem's
+            presolve = y-mean).
      0.10.1 The static solver per iteration: Bluestein's FFTs without bit reversal, two radix-2
             stages per pass; the L-BFGS two-loop in parallel (fixed chunks, bitwise
             thread-independent); a stalled residual's time left is unknown, not zero.
@@ -145,9 +148,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 10
-#define LCE_VERSION_PATCH 1
-#define LCE_VERSION_STRING "0.10.1"
+#define LCE_VERSION_MINOR 11
+#define LCE_VERSION_PATCH 0
+#define LCE_VERSION_STRING "0.11.0"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -930,7 +933,9 @@ LCEDEF void lce_fem_static_reset(lce_fem_static_t *st);
    them). Returns as lce_fem_relax (LCE_OK, LCE_ERR_NOCONV, LCE_ERR_INTERRUPTED); inverted trials are
    rejected steps, never a failure. st may be NULL (a temporary state). *evals (may be NULL) gets
    the evaluations of this call. opts->monitor is called every monitor_every iterations (st->eta_evals
-   then holds the evaluations still expected). Deterministic and thread-count independent. */
+   then holds the evaluations still expected). A start that is converged already costs one
+   evaluation: the preconditioner (measured blocks, tangent) is built only when the start is not.
+   Deterministic and thread-count independent. */
 LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, const lce_fem_solve_options_t *opts,
                                    const lce_fem_static_options_t *sopts, lce_fem_static_t *st,
                                    lce_fem_stats_t *stats, long *evals);

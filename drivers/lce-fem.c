@@ -94,6 +94,7 @@ typedef struct stage_rec {
 #define EIG_ITERS 5000
 #endif
 
+#define RECENT_N 5   /* stages whose median cost stands for the remaining ones in the time left */
 typedef struct run {
     scene_t sc;
     const char *scene_path;
@@ -129,6 +130,8 @@ typedef struct run {
     double *ymean;         /* 3 nx nyt nz: the state's mean over y (by plane parity with nyt = 2) before the presolve */
     long pre_evals;        /* the current stage's presolve: evaluations (on fem_y), -1 = none */
     double pre_fres;       /*   and its final residual */
+    double recent[RECENT_N]; /* wall times of the last stages finished by this process (a ring) */
+    int nrecent;
 } run;
 
 /* the stage parameter: the ramped one, or without a ramp f when the scene gives it (a mixture's
@@ -230,6 +233,27 @@ static void fmt_time(char *b, size_t n, double s)
     else snprintf(b, n, "%dh%02dm", (int)(s / 3600), (int)fmod(s / 60, 60));
 }
 
+/* the cost of a remaining stage for the time left: the median of the last RECENT_N stages this
+   process finished, else the mean of all finished ones (after a resume), else unknown (-1). A
+   protocol's phases differ in cost by orders (flat stages, the nucleation, creased stages; with
+   the presolve the nucleation alone is most of the run): the recent stages say more about the
+   next ones than all of them, and their median passes over a single outlier such as the
+   nucleation (on the paper's slab the mean of all stages said 18-38 minutes after it for 13) */
+static double stage_cost(const run *R)
+{
+    int a, b, n = R->nrecent < RECENT_N ? R->nrecent : RECENT_N;
+    double v[RECENT_N];
+    if (n > 0) {
+        for (a = 0; a < n; a++) {   /* insertion sort of the few recent costs */
+            double x = R->recent[a];
+            for (b = a; b > 0 && v[b - 1] > x; b--) v[b] = v[b - 1];
+            v[b] = x;
+        }
+        return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    }
+    return R->nrec > 0 ? (R->elapsed_before + (R->t_stage0 - R->t_start)) / R->nrec : -1;
+}
+
 static int monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
 {
     run *R = (run *)ctx;
@@ -244,7 +268,7 @@ static int monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
            its step limit), the remaining stages from the mean cost of the finished ones */
         char el[32], left[32];
         double per_stage = -1, cur_left = -1, sps, lr = log(st->fres > 0 ? st->fres : 1e-300);
-        if (R->nrec > 0) per_stage = (R->elapsed_before + (R->t_stage0 - R->t_start)) / R->nrec;
+        per_stage = stage_cost(R);
         if (R->prog_step >= 0 && fem->steps > R->prog_step && t > R->t_last_prog) {
             double rate = (lr - R->prog_lres) / (double)(fem->steps - R->prog_step), rem;
             sps = (double)(fem->steps - R->prog_step) / (t - R->t_last_prog);
@@ -688,15 +712,17 @@ static int stage_end_ckpt_due(const run *R)
    is one of the slab one cell thick in y with the same nx, nz and spacings: around every node of
    a y-column lie that thin slab's tetrahedra, displaced alike, so the forces are its forces. The
    mirrored split alternates its cells along y, so there the thin slab is two cells thick (one
-   period of the split; ny even) and "uniform" means of period two cells. On such states (the NH crease under lambda_s along n0 = x: its creases run along
-   y) a stage is a problem of nx nz nodes, not nx ny nz. So each stage first solves the thin slab
-   from the y-mean of the state, at 1/ny of the cost per evaluation, and the state's mean is
-   replaced by that solution while its variation along y is kept. The full slab's solve then
-   starts converged where the state is uniform along y, and corrects the rest where it is not (a
-   variation along y that grows, a crease that is not straight); it alone decides convergence.
-   What the presolve cannot do is leave the y-uniform states: a y-uniform equilibrium that is
-   unstable to variations along y stays, as it would in the full slab's solve from an exactly
-   y-uniform start (stability = 1 checks it). Measured: docs/VALIDATION.md, "presolve". */
+   period of the split; ny even) and "uniform" means of period two cells. On such states (the NH
+   crease under lambda_s along n0 = x: its creases run along y) a stage is a problem of nx nz
+   nodes, not nx ny nz. So each stage first solves the thin slab from the y-mean of the state, at
+   1/ny of the cost per evaluation, and the state's mean is replaced by that solution while its
+   variation along y is kept. The full slab's solve then starts converged where the state is
+   uniform along y (one evaluation: lce_fem_minimize builds no preconditioner for a converged
+   start), and corrects the rest where it is not (the noise's variation along y, a crease that is
+   not straight); it alone decides convergence. What the presolve cannot do is leave the
+   y-uniform states: a y-uniform equilibrium that is unstable to variations along y stays, as it
+   would in the full slab's solve from an exactly y-uniform start (stability = 1 checks it).
+   Measured: docs/VALIDATION.md, "presolve". */
 #define PRESOLVE_FTOL 0.1  /* the thin slab to ftol/10: the full slab then starts below ftol */
 
 static int presolve_monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
@@ -705,11 +731,13 @@ static int presolve_monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st
     double t = now_s();
     if (!(st->energy - st->energy == 0) || !(st->fres - st->fres == 0)) { R->nonfinite = 1; return 1; }
     if (R->sc.progress && t - R->t_last_prog > (R->tty ? 0.5 : 10.0)) {
-        char el[32];
+        /* time left: this and the remaining stages at the mean cost of the finished ones */
+        char el[32], left[32];
         fmt_time(el, sizeof el, R->elapsed_before + t - R->t_start);
-        fprintf(stderr, "%sstage %d/%d %s=%.4f presolve (y-mean, %d x %d x %d) step %ld  res %.2e  elapsed %s   %s",
+        fmt_time(left, sizeof left, stage_cost(R) > 0 ? stage_cost(R) * (R->nstages - R->stage) : -1);
+        fprintf(stderr, "%sstage %d/%d %s=%.4f presolve (y-mean, %d x %d x %d) step %ld  res %.2e  elapsed %s  left ~%s   %s",
                 R->tty ? "\r" : "", R->stage + 1, R->nstages, param_name(R), R->params[R->stage], fem->nx, fem->ny, fem->nz,
-                fem->steps, st->fres, el, R->tty ? "" : "\n");
+                fem->steps, st->fres, el, left, R->tty ? "" : "\n");
         fflush(stderr);
         R->t_last_prog = t;
     }
@@ -801,7 +829,8 @@ static int run_stages(run *R, int mid)
                 for (w = 0; w < R->sc.nwave; w++)
                     lce_fem_perturb_wave(&R->fem, R->sc.wave_amp * R->fem.L[2], R->sc.wave_ij[2 * w], R->sc.wave_ij[2 * w + 1]);
             }
-            if (R->sc.noise > 0 && (s == 0 || (R->sc.noise_each_stage && s < R->nload))) {
+            if (R->sc.noise > 0 && (s == 0 || (s < R->nload && (R->sc.noise_each_stage == 1 ||
+                                                 (R->sc.noise_each_stage == 2 && amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold))))) {
                 lce_rng_t rng;
                 lce_rng_split(&rng, (uint64_t)R->sc.seed, (uint64_t)s);
                 lce_fem_perturb(&R->fem, R->sc.noise * R->fem.h[2], &rng);
@@ -943,9 +972,17 @@ static int run_stages(run *R, int mid)
         }
         if (R->log) {
             char pre[160] = "";
-            if (R->tangent_on && R->sc.tangent_modes == 1) snprintf(pre, sizeof pre, " precond=tangent");
-            else if (R->tangent_on && R->sc.tangent_modes == 0) snprintf(pre, sizeof pre, " precond=tangent modes=all");
-            else if (R->tangent_on) snprintf(pre, sizeof pre, " precond=tangent modes=%d", R->sc.tangent_modes);
+            if (R->tangent_on) {
+                /* the y-modes the last build took: fewer than asked where their factorisations
+                   exceed the build's cost cap (lce.h 8.3b; the paper's slab: one) */
+                const lce_fem_static_t *fs = R->fem.static_state;
+                int all = R->fem.ny / 2 + 1, ask = R->sc.tangent_modes > 0 && R->sc.tangent_modes < all ? R->sc.tangent_modes : all;
+                int got = fs && fs->ntan > 0 ? fs->ntanq : ask;   /* no build: a start that was converged */
+                if (got == 1 && ask == 1) snprintf(pre, sizeof pre, " precond=tangent");
+                else if (got == all) snprintf(pre, sizeof pre, " precond=tangent modes=all");
+                else if (got == ask) snprintf(pre, sizeof pre, " precond=tangent modes=%d", got);
+                else snprintf(pre, sizeof pre, " precond=tangent modes=%d/%d", got, ask);
+            }
             if (R->sc.fourier && R->method == LCE_FEM_STATIC) snprintf(pre + strlen(pre), sizeof pre - strlen(pre), " fourier=measured");
             if (R->pre_evals >= 0)
                 snprintf(pre + strlen(pre), sizeof pre - strlen(pre), " presolve_evals=%ld presolve_res=%.2e", R->pre_evals, R->pre_fres);
@@ -974,6 +1011,7 @@ static int run_stages(run *R, int mid)
             errno = 0;
             if (lce_fem_write_vtk(outp(R, suf), &R->fem, &R->mat) != LCE_OK) { write_fail(R); return CLI_FAIL; }
         }
+        R->recent[R->nrecent++ % RECENT_N] = now_s() - t0;
         R->stage = s + 1;
         if (R->sc.checkpoint && stage_end_ckpt_due(R)) {
             lce_fem_solver_reset(&R->fem); /* the next stage starts from rest */

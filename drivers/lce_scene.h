@@ -43,7 +43,7 @@ typedef struct scene {
     long max_steps;
     double fire_dtmax;
     double noise;
-    int noise_each_stage;
+    int noise_each_stage;        /* 0 only at the start, 1 every loading stage, 2 every loading stage that starts flat */
     int stability;               /* 1: the lowest stiffness eigenvalue after each stage */
     double saddle_escape;        /* push along an unstable mode [units of hz] (0 = report only) */
     char wave[PATH_MAX_SCENE];   /* "A i1 j1 [i2 j2 ...]" as given; parsed into: */
@@ -91,6 +91,7 @@ static const choice_t ch_solver[] = {{"auto", SOLVER_AUTO}, {"damped", LCE_FEM_D
 enum { PRECOND_FOURIER = 0, PRECOND_TANGENT = 1, PRECOND_AUTO = 2 };
 static const choice_t ch_precond[] = {{"fourier", PRECOND_FOURIER}, {"tangent", PRECOND_TANGENT}, {"auto", PRECOND_AUTO}, {NULL, 0}};
 static const choice_t ch_fourier[] = {{"model", 0}, {"measured", 1}, {NULL, 0}};
+static const choice_t ch_noise_each[] = {{"0", 0}, {"1", 1}, {"flat", 2}, {NULL, 0}};
 static const choice_t ch_presolve[] = {{"none", 0}, {"y-mean", 1}, {NULL, 0}};
 static const choice_t ch_vtk[] = {{"none", 0}, {"final", 1}, {"stages", 2}, {NULL, 0}};
 static const choice_t ch_auto[] = {{"auto", -1}, {NULL, 0}};
@@ -146,7 +147,7 @@ static const key_t keys[] = {
     K("max_steps", max_steps, T_LONG, "200000", NULL, 1, 1000000000, 0, NULL, "step limit per stage (then the stage is logged as not converged)"),
     K("fire_dtmax", fire_dtmax, T_DBL, "1.6", NULL, 0, 4, OPEN_LO, NULL, "largest FIRE step in units of the stable dt"),
     K("noise", noise, T_DBL, "1e-3", NULL, 0, 0.5, OPEN_HI, NULL, "seeded random perturbation of free nodes, in units of hz"),
-    K("noise_each_stage", noise_each_stage, T_BOOL, "1", NULL, 0, 1, 0, NULL, "1: perturb at every loading stage; 0: only at the start"),
+    K("noise_each_stage", noise_each_stage, T_ENUM, "1", NULL, 0, 0, 0, ch_noise_each, "1: perturb at every loading stage; flat: at every loading stage that starts flat (the noise seeds the way off the flat branch; a patterned state has left it, and with presolve = y-mean its noise along y is what the full slab then spends its evaluations on); 0: only at the start"),
     K("stability", stability, T_BOOL, "0", NULL, 0, 1, 0, NULL, "1: after each stage the lowest eigenvalue of the stiffness (mu/t^2) in the log: negative = a saddle, not a minimum (lce.h 8.3b)"),
     K("saddle_escape", saddle_escape, T_DBL, "0", NULL, 0, 0.5, OPEN_HI, NULL, "with stability = 1: at a saddle push along the unstable mode by this much (units of hz) and solve again (0 = report only)"),
     K("wave", wave, T_TEXT, NULL, "none", 0, 0, 0, NULL, "A i1 j1 [i2 j2 ..]: seed u_z += A Lz cos(2pi(i X/Lx + j Y/Ly)) at the start (A 1 1 -1 1: cross-hatch)"),

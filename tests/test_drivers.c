@@ -173,6 +173,22 @@ static void test_presolve(void)
         CHECK_MSG(2 * un[1] < un[0], "presolve %d: the unloading stages took %ld evaluations, without %ld", m, un[1], un[0]);
         CHECK_MSG(nst[1] > 4 && amp[1][4] > 0.3, "presolve %d: stage 5 not creased (amp %.3f)", m, nst[1] > 4 ? amp[1][4] : -1.0);
     }
+    /* noise_each_stage = flat: the creased loading stage 6 gets no noise, so with the presolve it
+       starts converged too; every stage's E/V is the noisy run's */
+    {
+        double e2[16], a2[16];
+        long v2[16];
+        int n2, p2;
+        snprintf(text, sizeof text, "%s%sout = y3\npresolve = y-mean\nnoise_each_stage = flat\n", sc, split[0]);
+        drv_put("y.scene", text, -1);
+        rc = drv_run("$B/lce-fem y.scene");
+        CHECK_MSG(rc == 0 && !drv_sanitizer(), "noise_each_stage = flat: exit %d", rc);
+        n2 = presolve_log("y3.log", e2, a2, v2, &p2);
+        CHECK_MSG(n2 == 11 && presolve_log("y00.log", epv[0], amp[0], ev[0], &npre[0]) == 11, "noise_each_stage = flat: %d stage lines", n2);
+        for (q = 0; q < 11 && q < n2; q++)
+            CHECK_MSG(fabs(e2[q] - epv[0][q]) <= 1e-10 * epv[0][q], "noise_each_stage = flat: stage %d E/V %.12e, noisy %.12e", q + 1, e2[q], epv[0][q]);
+        CHECK_MSG(n2 > 5 && v2[5] == 1 && a2[5] > 0.3, "noise_each_stage = flat: creased stage 6 took %ld evaluations", n2 > 5 ? v2[5] : -1);
+    }
     /* interrupted in stage 5's full solve, resumed */
     snprintf(text, sizeof text, "%s%sout = y2\npresolve = y-mean\nstop_after = 250\n", sc, split[0]);
     drv_put("y.scene", text, -1);
