@@ -9538,8 +9538,8 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
         st->have_g = 1;
     }
     /* a start that is converged already (a stage solved on a thinner slab first, an unloading
-       stage that does not move) needs no preconditioner: the measured blocks and the tangent
-       cost 16-100 evaluations, the test one */
+       stage that does not move) needs no preconditioner: the measured blocks cost 16 or 61
+       evaluations, the tangent 76-107 on the meshes here, the test one */
     if (!(lce__fst_fres(g, n3, scale) < o.ftol)) {
         if ((so.precond == 2 || so.precond == 3 || so.precond == 5) && st->method != LCE_FEM_STATIC_FIRE2) {
             r = lce__fst_fourier_setup(st, fem, m, so.fourier_measured, &fev);

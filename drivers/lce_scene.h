@@ -37,7 +37,7 @@ typedef struct scene {
                                     lce.h 8.3b), PRECOND_AUTO (the tangent where a crease is) */
     int tangent_modes;           /* with the tangent in 3D: y-Fourier modes q < N in it (0: all) */
     int fourier;                 /* static solver's Fourier blocks: 0 the analytic model, 1 measured */
-    int presolve;                /* 1: each stage solved first on the slab's mean along y (ny = 1) */
+    int presolve;                /* 1: each stage solved first on the slab one cell thick in y (two on mirrored) */
     double rho, dt_factor, damping, ftol, ketol, etol;
     long etol_window;
     long max_steps;
