@@ -265,10 +265,9 @@ static int monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
                 fem->steps, st->energy, st->kinetic, st->fres, amplitude_over_t(R, R->hbuf));
     if (R->sc.progress && t - R->t_last_prog > (R->tty ? 0.5 : 10.0)) {
         /* time left: the current stage from the decay rate of the residual towards ftol (or
-           its step limit), the remaining stages from the mean cost of the finished ones */
+           its step limit), the remaining stages at stage_cost's cost each */
         char el[32], left[32];
-        double per_stage = -1, cur_left = -1, sps, lr = log(st->fres > 0 ? st->fres : 1e-300);
-        per_stage = stage_cost(R);
+        double per_stage = stage_cost(R), cur_left = -1, sps, lr = log(st->fres > 0 ? st->fres : 1e-300);
         if (R->prog_step >= 0 && fem->steps > R->prog_step && t > R->t_last_prog) {
             double rate = (lr - R->prog_lres) / (double)(fem->steps - R->prog_step), rem;
             sps = (double)(fem->steps - R->prog_step) / (t - R->t_last_prog);
@@ -731,10 +730,11 @@ static int presolve_monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st
     double t = now_s();
     if (!(st->energy - st->energy == 0) || !(st->fres - st->fres == 0)) { R->nonfinite = 1; return 1; }
     if (R->sc.progress && t - R->t_last_prog > (R->tty ? 0.5 : 10.0)) {
-        /* time left: this and the remaining stages at the mean cost of the finished ones */
+        /* time left: this and the remaining stages at stage_cost's cost each */
         char el[32], left[32];
+        double per_stage = stage_cost(R);
         fmt_time(el, sizeof el, R->elapsed_before + t - R->t_start);
-        fmt_time(left, sizeof left, stage_cost(R) > 0 ? stage_cost(R) * (R->nstages - R->stage) : -1);
+        fmt_time(left, sizeof left, per_stage > 0 ? per_stage * (R->nstages - R->stage) : -1);
         fprintf(stderr, "%sstage %d/%d %s=%.4f presolve (y-mean, %d x %d x %d) step %ld  res %.2e  elapsed %s  left ~%s   %s",
                 R->tty ? "\r" : "", R->stage + 1, R->nstages, param_name(R), R->params[R->stage], fem->nx, fem->ny, fem->nz,
                 fem->steps, st->fres, el, left, R->tty ? "" : "\n");
@@ -754,7 +754,6 @@ static lce_result presolve_y(run *R, lce_fem_stats_t *st)
     const int nx = F->nx, ny = F->ny, nz = F->nz, nyt = F->split == LCE_FEM_SPLIT_KUHN ? 1 : 2;
     lce_result r;
     int i, j, k, c, jt;
-    R->pre_evals = -1;
     if (!R->fem_y_ok) {
         lce_fem_mesh_options_t mo = scene_mesh_options(&R->sc);
         mo.n[1] = nyt;
@@ -766,16 +765,17 @@ static lce_result presolve_y(run *R, lce_fem_stats_t *st)
     }
     memcpy(Y->Fbar, F->Fbar, sizeof Y->Fbar);
     lce_fem_solver_reset(Y);
+    /* ymean is indexed by the thin slab's nodes: the mean over the planes j = jt mod nyt */
     for (k = 0; k < nz; k++)
         for (jt = 0; jt < nyt; jt++)
-            for (i = 0; i < nx; i++)
-                for (c = 0; c < 3; c++) {
-                    double m = 0;
-                    for (j = jt; j < ny; j += nyt) m += F->u[3 * lce_fem_node(F, i, j, k) + c];
-                    m /= ny / nyt;
-                    R->ymean[3 * lce_fem_node(Y, i, jt, k) + c] = m;
-                    Y->u[3 * lce_fem_node(Y, i, jt, k) + c] = m;
-                }
+            for (i = 0; i < nx; i++) {
+                double *m = R->ymean + 3 * lce_fem_node(Y, i, jt, k);
+                m[0] = m[1] = m[2] = 0;
+                for (j = jt; j < ny; j += nyt)
+                    for (c = 0; c < 3; c++) m[c] += F->u[3 * lce_fem_node(F, i, j, k) + c];
+                for (c = 0; c < 3; c++) m[c] /= ny / nyt;
+            }
+    memcpy(Y->u, R->ymean, 3 * (size_t)Y->nnodes * sizeof(double));
     o.method = LCE_FEM_STATIC;
     o.ftol = R->sc.ftol * PRESOLVE_FTOL;
     o.max_steps = R->sc.max_steps;
@@ -795,13 +795,24 @@ static lce_result presolve_y(run *R, lce_fem_stats_t *st)
     R->pre_fres = st->fres;
     for (k = 0; k < nz; k++)
         for (jt = 0; jt < nyt; jt++)
-            for (i = 0; i < nx; i++)
-                for (c = 0; c < 3; c++) {
-                    long a = 3 * lce_fem_node(Y, i, jt, k) + c;
-                    double d = Y->u[a] - R->ymean[a];
-                    for (j = jt; j < ny; j += nyt) F->u[3 * lce_fem_node(F, i, j, k) + c] += d;
-                }
+            for (i = 0; i < nx; i++) {
+                long a = 3 * lce_fem_node(Y, i, jt, k);
+                double d[3];
+                for (c = 0; c < 3; c++) d[c] = Y->u[a + c] - R->ymean[a + c];
+                for (j = jt; j < ny; j += nyt)
+                    for (c = 0; c < 3; c++) F->u[3 * lce_fem_node(F, i, j, k) + c] += d[c];
+            }
     return r;
+}
+
+/* does stage s start with the scene's noise? The first always; a later loading stage with
+   noise_each_stage = 1, or = flat (2) when it starts flat */
+static int noise_due(run *R, int s)
+{
+    if (!(R->sc.noise > 0)) return 0;
+    if (s == 0) return 1;
+    if (s >= R->nload || R->sc.noise_each_stage == 0) return 0;
+    return R->sc.noise_each_stage == 1 || amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold;
 }
 
 /* run the stages from R->stage; CLI_OK, or an exit status after a message */
@@ -829,8 +840,7 @@ static int run_stages(run *R, int mid)
                 for (w = 0; w < R->sc.nwave; w++)
                     lce_fem_perturb_wave(&R->fem, R->sc.wave_amp * R->fem.L[2], R->sc.wave_ij[2 * w], R->sc.wave_ij[2 * w + 1]);
             }
-            if (R->sc.noise > 0 && (s == 0 || (s < R->nload && (R->sc.noise_each_stage == 1 ||
-                                                 (R->sc.noise_each_stage == 2 && amplitude_over_t(R, R->hbuf) <= R->sc.pattern_threshold))))) {
+            if (noise_due(R, s)) {
                 lce_rng_t rng;
                 lce_rng_split(&rng, (uint64_t)R->sc.seed, (uint64_t)s);
                 lce_fem_perturb(&R->fem, R->sc.noise * R->fem.h[2], &rng);
