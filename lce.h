@@ -1,4 +1,4 @@
-/* lce.h - v0.11.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
+/* lce.h - v0.12.0 - liquid crystal elastomer mechanics in one file - MIT or public domain (see end)
 
    Energies and stresses of neo-Hookean and nematic (liquid crystal) elastomers, their
    microstructural relaxation by rank-1 and rank-2 laminates, explicit tetrahedral finite
@@ -103,6 +103,8 @@
      - -ffast-math voids every tolerance stated here.
 
    VERSION HISTORY
+     0.12.0 The measured Fourier blocks kept across calls (fourier_keep, fourier_material: the
+            blocks of a nearby material serve; a resumed state measures them again uncounted).
      0.11.0 The static solver tests its start before it builds a preconditioner: a converged
             start costs one evaluation (a stage presolved on a thinner slab, lce-fem's
             presolve = y-mean).
@@ -811,6 +813,8 @@ typedef struct lce_fem_solve_options {
                                 creeps while the energy no longer moves */
     long ewindow;            /* evaluations of that window, default 500 */
     int fourier_measured;    /* LCE_FEM_STATIC only: lce_fem_static_options_t fourier_measured; default 0 */
+    int fourier_keep;        /* LCE_FEM_STATIC only: lce_fem_static_options_t fourier_keep; default 0 */
+    const lce_material_t *fourier_material; /* ... and fourier_material; default NULL */
     int tangent;             /* LCE_FEM_STATIC only: precondition by the exact tangent stiffness
                                 (lce_fem_static_options_t precond = 5; not with contact) on the
                                 y-Fourier modes q < tangent (1: the y-invariant fields), -1: on all
@@ -866,6 +870,16 @@ typedef struct lce_fem_static_options {
                              flat state measured by force differences (1; exact on the Kuhn split,
                              the mean over node parities on the mirrored one; 16 or 61 force
                              evaluations per call, counted) or from the analytic model (0, default) */
+    int fourier_keep;     /* fourier_measured: 0 (default) measures the blocks at every call. 1 keeps
+                             the blocks an earlier call on this state measured, at no evaluations,
+                             while they are for the same material (fourier_material, else the
+                             call's) and the same Fbar; else measures them (counted). After
+                             lce_fem_static_unpack the blocks the packed state had are measured
+                             again uncounted, so a resumed run counts as an uninterrupted one */
+    const lce_material_t *fourier_material; /* the material whose flat-state stiffness the measured
+                             blocks take (NULL: the call's). A preconditioner only sets the speed:
+                             the blocks of a nearby material (lambda_s a few steps earlier) converge
+                             to the same equilibrium, in evaluations measured in docs/VALIDATION.md */
 } lce_fem_static_options_t;
 
 /* The state of one stage; everything the next iteration reads, so packing it into a checkpoint
@@ -894,7 +908,12 @@ typedef struct lce_fem_static {
     /* Fourier preconditioner (rebuilt at each call, not saved) */
     int fourier;                    /* 1 when in use */
     double C[81];                   /* tangent dP/dF of the preconditioner's law, PSD-projected */
-    double *stencil;                /* fourier_measured: the measured stencil (else NULL) */
+    double *stencil;                /* fourier_measured: the measured stencil (else NULL); kept
+                                       between calls with fourier_keep */
+    lce_material_t stencil_mat;     /* the preconditioner's law it was measured for */
+    double stencil_Fbar[9];         /* ... and the Fbar */
+    int stencil_had;                /* 1: measured (or, unpacked, the packed state had it: a
+                                       measurement for stencil_mat and stencil_Fbar is not counted) */
     int sbw;                        /* band width of a mode's real embedding: 11 (model), 17 (measured) */
     int sdx[5], sdy[5], nsdx, nsdy; /* the stencil's offsets along x, y (on the periodic ring) */
     int fourier_resume;             /* unpacked: the next call's measured stencil is not counted */
@@ -7510,6 +7529,8 @@ LCEDEF lce_result lce_fem_relax(lce_fem_t *fem, const lce_material_t *m,
         lce_fem_static_options_t so = lce_fem_static_options_default();
         if (o.tangent) { so.precond = 5; so.tangent_modes = o.tangent; }
         so.fourier_measured = o.fourier_measured;
+        so.fourier_keep = o.fourier_keep;
+        so.fourier_material = o.fourier_material;
         if ((r = lce__fem_static_state(fem)) != LCE_OK) return r;
         r = lce_fem_minimize(fem, m, &o, &so, fem->static_state, st, &ev);
         if (st) st->evals = ev;
@@ -7805,8 +7826,18 @@ static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long
 static double *lce__fst_blue_make(long n);
 static long lce__fst_maxprime(long n);
 static lce_result lce__fst_stencil(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals);
+/* two preconditioner laws alike in every field (the kept stencil's test) */
+static int lce__material_same(const lce_material_t *a, const lce_material_t *b)
+{
+    return a->law == b->law && a->mu == b->mu && a->bulk == b->bulk && a->lambda_s == b->lambda_s &&
+           a->alpha == b->alpha && a->f == b->f && a->n0[0] == b->n0[0] && a->n0[1] == b->n0[1] &&
+           a->n0[2] == b->n0[2] && a->relaxed == b->relaxed && a->relaxed_ctx == b->relaxed_ctx;
+}
+
+/* keep: lce_fem_static_options_t fourier_keep; *evals gets the measurement's evaluations (0 when
+   the kept stencil serves, or when it is measured again after an unpack) */
 static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, int measured,
-                                         long *evals)
+                                         int keep, long *evals)
 {
     long nx = fem->nx, ny = fem->ny, i, p;
     int a, b, k;
@@ -7901,12 +7932,26 @@ static lce_result lce__fst_fourier_setup(lce_fem_static_t *st, lce_fem_t *fem, c
             st->C[9 * a + b] = sum;
         }
     }
-    st->sbw = 11;
-    LCE_FREE(st->stencil); st->stencil = NULL;
-    if (measured) {
-        lce_result rs = lce__fst_stencil(st, fem, &mp, evals);
-        if (rs != LCE_OK) return rs;
-        st->sbw = 17;
+    {
+        int same = measured && keep && st->stencil_had && lce__material_same(&st->stencil_mat, &mp) &&
+                   memcmp(st->stencil_Fbar, fem->Fbar, sizeof st->stencil_Fbar) == 0;
+        if (same && st->stencil) {
+            st->fourier = 1;   /* the blocks (and their factors) of an earlier call serve */
+            return LCE_OK;
+        }
+        st->sbw = 11;
+        LCE_FREE(st->stencil); st->stencil = NULL;
+        st->stencil_had = 0;
+        if (measured) {
+            long ev = 0;
+            lce_result rs = lce__fst_stencil(st, fem, &mp, &ev);
+            if (rs != LCE_OK) return rs;
+            if (!same) *evals += ev;   /* same: the packed state's blocks, counted before the resume */
+            st->sbw = 17;
+            st->stencil_mat = mp;
+            memcpy(st->stencil_Fbar, fem->Fbar, sizeof st->stencil_Fbar);
+            st->stencil_had = keep;
+        }
     }
     {
         /* factor every mode once (if the factors fit in 2^27 doubles, else per application) */
@@ -8047,8 +8092,10 @@ static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long
    its K couples mode k to k + pi along x and y; the blocks are then the stencil averaged over the
    four node parities (61 evaluations; 31 in plane strain), the mean of K over the translations
    by one cell (positive definite where K is), a preconditioner rather than K^-1 (period-2
-   blocks would be exact for even nx, ny; the paper's 151 is odd). Coupling reaches two layers
-   in z (the nodal J),
+   blocks would be exact for even nx, ny; the paper's 151 is odd, and where two cells of one
+   parity meet at its seams a flat stage's evaluations grow with the slab: 22 on the Kuhn split
+   at every size, 121-134 mirrored on even counts, 370-1666 on 61 x 31 and 91 x 45). Coupling
+   reaches two layers in z (the nodal J),
    so the band is 17 wide in the real embedding (11 for the model). A mode that is not positive
    definite (the flat state past its instability) gets the shift s I, s = 1e-2 max K_ii doubled
    until its Cholesky factorisation succeeds (starting at 1e-6 max K_ii, the barely definite
@@ -8059,7 +8106,10 @@ static int lce__fst_mode_factor(lce_fem_static_t *st, const lce_fem_t *fem, long
    (lambda_s >= 1.1), but 1977 against 395 at lambda_s = 1 (not understood; there the model is
    the better choice). With the tangent where a crease is (lce-fem's precond = auto) the paper's
    nh_crease protocol on 30 x 15 x 31 takes 36,345 evaluations on the mirrored split (the
-   defaults: 226,886, most of them damped steps) and 17,348 on the Kuhn split. */
+   defaults: 226,886, most of them damped steps) and 17,348 on the Kuhn split. fourier_keep = 1
+   keeps them for later calls while the material they were measured for (fourier_material)
+   stays: blocks measured for lambda_s a few stages earlier take a flat Kuhn stage 7-12
+   evaluations instead of 22 (lce-fem's fourier_every; docs/VALIDATION.md). */
 static lce_result lce__fst_stencil(lce_fem_static_t *st, lce_fem_t *fem, const lce_material_t *m, long *evals)
 {
     const long nn = fem->nnodes, n3 = 3 * nn, nxy = (long)fem->nx * fem->ny;
@@ -9542,8 +9592,9 @@ LCEDEF lce_result lce_fem_minimize(lce_fem_t *fem, const lce_material_t *m, cons
        evaluations, the tangent 76-107 on the meshes here, the test one */
     if (!(lce__fst_fres(g, n3, scale) < o.ftol)) {
         if ((so.precond == 2 || so.precond == 3 || so.precond == 5) && st->method != LCE_FEM_STATIC_FIRE2) {
-            r = lce__fst_fourier_setup(st, fem, m, so.fourier_measured, &fev);
-            if (st->fourier_resume) fev = 0;   /* counted by the interrupted call */
+            r = lce__fst_fourier_setup(st, fem, so.fourier_material ? so.fourier_material : m, so.fourier_measured,
+                                       so.fourier_keep, &fev);
+            if (st->fourier_resume && !so.fourier_keep) fev = 0;   /* counted by the interrupted call */
             st->fourier_resume = 0;
             if (r != LCE_OK) goto done;
         }
@@ -9743,7 +9794,7 @@ LCEDEF lce_result lce_fem_lowest_mode(lce_fem_t *fem, const lce_material_t *m, c
     lce__fst_precond(fem, m, so.precond == 1, st.dinv);
     if (so.precond == 2) {
         long ev = 0;
-        rc = lce__fst_fourier_setup(&st, fem, m, so.fourier_measured, &ev);
+        rc = lce__fst_fourier_setup(&st, fem, m, so.fourier_measured, 0, &ev);
         evals += ev;
         if (rc != LCE_OK) goto done;
     }
@@ -9848,9 +9899,13 @@ static long lce__fst_pack_base(const lce_fem_static_t *st, int memory)
     return LCE__FST_NHEAD + 128 + 2 * st->n3 + (memory ? 2 * (long)st->memory * st->n3 + st->memory : 0);
 }
 
+/* the measured blocks' identity at the end (0.12.0): had, the law's 9 scalars, Fbar */
+#define LCE__FST_NTAIL 19
+
 LCEDEF long lce_fem_static_pack_size(const lce_fem_static_t *st, int memory)
 {
-    return lce__fst_pack_base(st, memory) + 2 + (st->ntan > 0 ? st->n3 : 0);   /* the tangent: flag, its shift's start, its state */
+    /* the tangent: flag, its shift's start, its state */
+    return lce__fst_pack_base(st, memory) + 2 + (st->ntan > 0 ? st->n3 : 0) + LCE__FST_NTAIL;
 }
 
 LCEDEF void lce_fem_static_pack(const lce_fem_static_t *st, int memory, double *b)
@@ -9873,20 +9928,29 @@ LCEDEF void lce_fem_static_pack(const lce_fem_static_t *st, int memory, double *
         memcpy(b + k, st->rho, st->memory * sizeof(double)); k += st->memory;
     }
     b[k++] = st->ntan > 0; b[k++] = st->tanshift0;
-    if (st->ntan > 0) memcpy(b + k, st->tanu, n3 * sizeof(double));
+    if (st->ntan > 0) { memcpy(b + k, st->tanu, n3 * sizeof(double)); k += n3; }
+    {
+        const lce_material_t *sm = &st->stencil_mat;
+        b[k++] = st->stencil_had; b[k++] = (double)sm->law; b[k++] = sm->mu; b[k++] = sm->bulk;
+        b[k++] = sm->lambda_s; b[k++] = sm->alpha; b[k++] = sm->f;
+        for (i = 0; i < 3; i++) b[k++] = sm->n0[i];
+        for (i = 0; i < 9; i++) b[k++] = st->stencil_Fbar[i];
+    }
 }
 
 LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, long n)
 {
     long k = 0, n3 = st->n3, i;
-    int memory, old, tan;
+    int memory, old, tan, tail = 0;
     if (n < LCE__FST_NHEAD - 2 + 128 + 2 * n3 || b[0] != (double)n3 || b[1] != st->memory || b[2] != st->method)
         return LCE_ERR_FORMAT;
     memory = b[3] != 0;
     {
         /* sizes: base - 2 (written before the etol window), base (before the tangent), base + 2
-           (no tangent), base + 2 + n3 (with the tangent's state) */
+           (no tangent), base + 2 + n3 (with the tangent's state), either + LCE__FST_NTAIL (the
+           measured blocks' identity; n3 is a multiple of 3, so no two sizes coincide) */
         long base = lce__fst_pack_base(st, memory);
+        if (n == base + 2 + LCE__FST_NTAIL || n == base + 2 + n3 + LCE__FST_NTAIL) { tail = 1; n -= LCE__FST_NTAIL; }
         old = n == base - 2;
         tan = n == base + 2 + n3 ? 2 : n == base + 2 ? 1 : 0;
         if (!old && n != base && !tan) return LCE_ERR_FORMAT;
@@ -9917,6 +9981,18 @@ LCEDEF lce_result lce_fem_static_unpack(lce_fem_static_t *st, const double *b, l
         st->tanshift0 = b[k + 1];
         memcpy(st->tanu, b + k + 2, n3 * sizeof(double));
         st->tan_resume = 1;
+    }
+    LCE_FREE(st->stencil); st->stencil = NULL;
+    st->stencil_had = 0;
+    if (tail) {   /* the blocks it had: measured again, uncounted, if the next call wants them */
+        const double *t = b + n;
+        lce_material_t *sm = &st->stencil_mat;
+        memset(sm, 0, sizeof *sm);
+        st->stencil_had = t[0] != 0;
+        sm->law = (lce_law_kind)(int)t[1]; sm->mu = t[2]; sm->bulk = t[3];
+        sm->lambda_s = t[4]; sm->alpha = t[5]; sm->f = t[6];
+        for (i = 0; i < 3; i++) sm->n0[i] = t[7 + i];
+        for (i = 0; i < 9; i++) st->stencil_Fbar[i] = t[10 + i];
     }
     return LCE_OK;
 }

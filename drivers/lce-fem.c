@@ -101,6 +101,7 @@ typedef struct run {
     lce_fem_t fem;
     int fem_ok;
     lce_material_t mat;
+    lce_material_t fourier_mat; /* fourier = measured: the material its blocks are measured at (fourier_every) */
     lce_table_t *table;
     lce_fem_solve_options_t solve;
     int method;            /* the current stage's lce_fem_method */
@@ -146,11 +147,13 @@ static const char *param_name(const run *R)
     return param_is_f(R) ? "f" : "lambda_s";
 }
 
-static void set_param(run *R, double v)
+static void set_param_of(const run *R, lce_material_t *m, double v)
 {
-    if (R->sc.ramp == RAMP_F) R->mat.f = v;
-    else if (R->sc.ramp == RAMP_LAMBDA_S) R->mat.lambda_s = v;
+    if (R->sc.ramp == RAMP_F) m->f = v;
+    else if (R->sc.ramp == RAMP_LAMBDA_S) m->lambda_s = v;
 }
+
+static void set_param(run *R, double v) { set_param_of(R, &R->mat, v); }
 
 static char *outp(run *R, const char *suffix)
 {
@@ -707,21 +710,24 @@ static int stage_end_ckpt_due(const run *R)
            R->stage >= R->nstages;
 }
 
-/* presolve = y-mean. A state uniform along y is an equilibrium of the full slab exactly when it
-   is one of the slab one cell thick in y with the same nx, nz and spacings: around every node of
-   a y-column lie that thin slab's tetrahedra, displaced alike, so the forces are its forces. The
+/* presolve = y-mean. A state uniform along y is an equilibrium of the full slab exactly when it is
+   one of the slab one cell thick in y with the same nx, nz and spacings: around every node of a
+   y-column lie that thin slab's tetrahedra, displaced alike, so the forces are its forces. The
    mirrored split alternates its cells along y, so there the thin slab is two cells thick (one
-   period of the split; ny even) and "uniform" means of period two cells. On such states (the NH
-   crease under lambda_s along n0 = x: its creases run along y) a stage is a problem of nx nz
-   nodes, not nx ny nz. So each stage first solves the thin slab from the y-mean of the state, at
-   1/ny of the cost per evaluation, and the state's mean is replaced by that solution while its
-   variation along y is kept. The full slab's solve then starts converged where the state is
-   uniform along y (one evaluation: lce_fem_minimize builds no preconditioner for a converged
-   start), and corrects the rest where it is not (the noise's variation along y, a crease that is
-   not straight); it alone decides convergence. What the presolve cannot do is leave the
-   y-uniform states: a y-uniform equilibrium that is unstable to variations along y stays, as it
-   would in the full slab's solve from an exactly y-uniform start (stability = 1 checks it).
-   Measured: docs/VALIDATION.md, "presolve". */
+   period of the split; ny even) and "uniform" means of period two cells. With ny odd (the paper's
+   151) the full slab has a seam where two cells of one parity meet: there the thin slab's solution
+   is a start, not the equilibrium, and measured it does not pay (ny = 5: the creased unloading
+   stages took 5560 evaluations with it, 4001 without), so that is an error. On such states (the NH
+   crease under lambda_s along n0 = x: its creases run along y) a stage is a problem of nx nz nodes,
+   not nx ny nz. So each stage first solves the thin slab from the y-mean of the state, at 1/ny of
+   the cost per evaluation, and the state's mean is replaced by that solution while its variation
+   along y is kept. The full slab's solve then starts converged where the state is uniform along y
+   (one evaluation: lce_fem_minimize builds no preconditioner for a converged start), and corrects
+   the rest where it is not (the noise's variation along y, a crease that is not straight); it alone
+   decides convergence. What the presolve cannot do is leave the y-uniform states: a y-uniform
+   equilibrium that is unstable to variations along y stays, as it would in the full slab's solve
+   from an exactly y-uniform start (stability = 1 checks it). Measured: docs/VALIDATION.md,
+   "presolve". */
 #define PRESOLVE_FTOL 0.1  /* the thin slab to ftol/10: the full slab then starts below ftol */
 
 static int presolve_monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)
@@ -777,6 +783,8 @@ static lce_result presolve_y(run *R, lce_fem_stats_t *st)
             }
     memcpy(Y->u, R->ymean, 3 * (size_t)Y->nnodes * sizeof(double));
     o.method = LCE_FEM_STATIC;
+    o.fourier_keep = 0;   /* the thin slab's state is not checkpointed: its blocks at each call */
+    o.fourier_material = NULL;
     o.ftol = R->sc.ftol * PRESOLVE_FTOL;
     o.max_steps = R->sc.max_steps;
     o.monitor = presolve_monitor;
@@ -862,6 +870,14 @@ static int run_stages(run *R, int mid)
         R->solve.method = (lce_fem_method)R->method;
         R->solve.tangent = R->tangent_on ? tangent_arg(R) : 0;
         R->solve.fourier_measured = R->sc.fourier;
+        if (R->sc.fourier) {
+            /* the blocks of the material at stage s - s mod fourier_every, kept by the static
+               solver while that material stays (resumes included: lce.h packs their identity) */
+            R->fourier_mat = R->mat;
+            set_param_of(R, &R->fourier_mat, R->params[s - s % R->sc.fourier_every]);
+            R->solve.fourier_keep = 1;
+            R->solve.fourier_material = &R->fourier_mat;
+        }
         R->solve.max_steps = stage_budget(R);
         if (auto_fourier_phase(R) && R->fem.steps < AUTO_TANGENT_AFTER && AUTO_TANGENT_AFTER - R->fem.steps < R->solve.max_steps)
             R->solve.max_steps = AUTO_TANGENT_AFTER - R->fem.steps;

@@ -37,6 +37,7 @@ typedef struct scene {
                                     lce.h 8.3b), PRECOND_AUTO (the tangent where a crease is) */
     int tangent_modes;           /* with the tangent in 3D: y-Fourier modes q < N in it (0: all) */
     int fourier;                 /* static solver's Fourier blocks: 0 the analytic model, 1 measured */
+    int fourier_every;           /* measured blocks: taken at every N-th stage's material, kept between */
     int presolve;                /* 1: each stage solved first on the slab one cell thick in y (two on mirrored) */
     double rho, dt_factor, damping, ftol, ketol, etol;
     long etol_window;
@@ -141,6 +142,7 @@ static const key_t keys[] = {
     K("precond", precond, T_ENUM, "fourier", NULL, 0, 0, 0, ch_precond, "static solver: fourier (the flat slab's stiffness), tangent (the exact tangent, in 3D on the y-invariant fields and Fourier on the rest; rebuilt when the state moves; not with contact; solver = auto then stays static) or auto (static throughout: tangent on a stage that starts patterned, fourier on one that starts flat and the tangent after its first 1000 evaluations)"),
     K("tangent_modes", tangent_modes, T_INT, "1", NULL, 0, 100000, 0, NULL, "with precond = tangent in 3D: the tangent on the y-Fourier modes q < N (1: the y-invariant fields, Fourier on the rest; 0: all ny/2 + 1 modes): more modes, fewer evaluations, each costlier (lce.h 8.3b)"),
     K("fourier", fourier, T_ENUM, "model", NULL, 0, 0, 0, ch_fourier, "static solver: the Fourier preconditioner's blocks from the analytic model of the flat slab (model) or from its stiffness stencil measured by force differences (measured: exact on split = kuhn, the mean over node parities on mirrored; 16 or 61 evaluations per stage, counted; lce.h 8.3b)"),
+    K("fourier_every", fourier_every, T_INT, "1", NULL, 1, 100000, 0, NULL, "with fourier = measured: the blocks measured at the material of stages 1, N + 1, 2 N + 1, ... and kept for the stages between (a preconditioner of a nearby lambda_s or f: the same equilibria, fewer evaluations; docs/VALIDATION.md); 1: at every stage. Within a stage the blocks are measured once"),
     K("presolve", presolve, T_ENUM, "none", NULL, 0, 0, 0, ch_presolve, "y-mean: each stage is solved first on the slab one cell thick in y (two on the mirrored split, ny even), its state the mean over y, the mean replaced by that solution, then the full slab solved from there: the full slab's equilibrium at a fraction 1/ny of the cost where the state is uniform along y (creases along y), else a start the full solve corrects; static solver only"),
     K("etol", etol, T_DBL, "0", NULL, 0, 1, 0, NULL, "static: also converged when E fell by < etol |E| over etol_window evaluations (0 = off; relaxed laws at f = 1)"),
     K("etol_window", etol_window, T_LONG, "500", NULL, 1, 1e9, 0, NULL, "evaluations of the etol window"),
@@ -389,6 +391,8 @@ static int scene_resolve(scene_t *s, int last_line, char *err, size_t en)
         SCENE_ERR(given(s, "fourier"), "fourier has no effect with solver = %s (only the static solver is preconditioned)", s->solver == LCE_FEM_FIRE ? "fire" : "damped");
     if (s->fourier && s->precond == PRECOND_TANGENT && s->tangent_modes == 0)
         SCENE_ERR(given(s, "fourier"), "fourier has no effect with precond = tangent and tangent_modes = 0 (the tangent takes every mode)");
+    if (!s->fourier && given(s, "fourier_every"))
+        SCENE_ERR(given(s, "fourier_every"), "fourier_every has no effect without fourier = measured");
     if (!s->precond && given(s, "tangent_modes"))
         SCENE_ERR(given(s, "tangent_modes"), "tangent_modes has no effect without precond = tangent");
     if (s->presolve && (s->solver == LCE_FEM_DAMPED || s->solver == LCE_FEM_FIRE))

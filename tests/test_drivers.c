@@ -206,6 +206,46 @@ static void test_presolve(void)
     expect(1, "y.scene:8: presolve = y-mean on the mirrored split needs an even ny", "$B/lce-fem y.scene");
 }
 
+/* fourier_every = 3 on the presolve test's Kuhn slab (without the presolve): every stage's E/V
+   that of fourier_every = 1 (the blocks of a nearby lambda_s precondition to the same
+   equilibrium), fewer evaluations in all; interrupted in a stage that keeps the blocks (stage 3
+   of the ramp 2.3 .. 2.8, its blocks measured at stage 1) and resumed, the same summary; without
+   fourier = measured an error */
+static void test_fourier_every(void)
+{
+    const char *sc = "Lx = 0.1\nLz = 0.1\nnx = 20\nnz = 15\nlaw = nh-spont\nprogress = 0\nsplit = kuhn\nny = 3\nLy = 0.015\n"
+                     "ramp = lambda_s\nramp_from = 2.3\nramp_to = 2.8\nramp_step = 0.1\nunload = 1\nunload_to = 2.3\n"
+                     "noise = 0.03\nprecond = auto\nfourier = measured\ntangent_modes = 0\nftol = 1e-8\nheight = 0\nsvg = 0\n";
+    char text[2048];
+    double epv[2][16], amp[2][16];
+    long ev[2][16], tot[2] = {0, 0};
+    int npre, nst[2], k, q, rc;
+    for (k = 0; k < 2; k++) {
+        snprintf(text, sizeof text, "%sout = fe%d\nfourier_every = %d\n", sc, k, k ? 3 : 1);
+        drv_put("fe.scene", text, -1);
+        rc = drv_run("$B/lce-fem fe.scene");
+        CHECK_MSG(rc == 0 && !drv_sanitizer(), "fourier_every %d: exit %d", k ? 3 : 1, rc);
+        nst[k] = presolve_log(k ? "fe1.log" : "fe0.log", epv[k], amp[k], ev[k], &npre);
+        for (q = 0; q < nst[k]; q++) tot[k] += ev[k][q];
+    }
+    CHECK_MSG(nst[0] == 11 && nst[1] == 11, "fourier_every: %d and %d stage lines, want 11", nst[0], nst[1]);
+    for (q = 0; q < 11 && q < nst[0] && q < nst[1]; q++)
+        CHECK_MSG(fabs(epv[1][q] - epv[0][q]) <= 1e-10 * epv[0][q] && fabs(amp[1][q] - amp[0][q]) <= 1e-6,
+                  "fourier_every 3: stage %d E/V %.12e amp %.6f, every stage %.12e %.6f", q + 1, epv[1][q], amp[1][q], epv[0][q], amp[0][q]);
+    CHECK_MSG(tot[1] < tot[0], "fourier_every 3: %ld evaluations, every stage %ld", tot[1], tot[0]);
+    /* stop inside stage 3: after the evaluations of stages 1 and 2 and a few more */
+    snprintf(text, sizeof text, "%sout = fe2\nfourier_every = 3\nstop_after = %ld\n", sc, ev[1][0] + ev[1][1] + 3);
+    drv_put("fe.scene", text, -1);
+    rc = drv_run("$B/lce-fem fe.scene");
+    CHECK_MSG(rc == 130, "fourier_every, interrupted: exit %d, want 130", rc);
+    snprintf(text, sizeof text, "%sout = fe2\nfourier_every = 3\n", sc);
+    drv_put("fe.scene", text, -1);
+    rc = drv_run("$B/lce-fem -r fe.scene");
+    CHECK_MSG(rc == 0 && !drv_sanitizer(), "fourier_every, resumed: exit %d", rc);
+    summaries_equal("fe1_summary.txt", "fe2_summary.txt", "fourier_every, resumed");
+    scene(1, "fourier_every has no effect without fourier = measured", "fourier_every = 2\n");
+}
+
 static void test_resume(void)
 {
     char text[4096];
@@ -442,6 +482,7 @@ int main(void)
     test_resume();
     test_precond_auto();
     test_presolve();
+    test_fourier_every();
 
     /* ---- start = a checkpoint of another mesh: interpolated (mesh sequencing) ---- */
     {

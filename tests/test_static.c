@@ -147,7 +147,7 @@ static void test_fourier_apply(void)
         nzf = (int)(nz - 1 - fem.clamp_top);
         lce_fem_static_create(&st, &fem, NULL);
         lce__fst_precond(&fem, &m, 0, st.dinv);
-        CHECK(lce__fst_fourier_setup(&st, &fem, &m, 0, &ev0) == LCE_OK);
+        CHECK(lce__fst_fourier_setup(&st, &fem, &m, 0, 0, &ev0) == LCE_OK);
         ra = (double *)calloc((size_t)n3, sizeof(double)); rb = (double *)calloc((size_t)n3, sizeof(double));
         za = (double *)calloc((size_t)n3, sizeof(double)); zb = (double *)calloc((size_t)n3, sizeof(double));
         ref = (double *)calloc((size_t)n3, sizeof(double));
@@ -458,7 +458,7 @@ static void test_fourier_measured(void)
         n3 = 3 * fem.nnodes;
         CHECK(lce_fem_static_create(&S, &fem, NULL) == LCE_OK);
         lce__fst_precond(&fem, &m, 0, S.dinv);
-        CHECK(lce__fst_fourier_setup(&S, &fem, &m, 1, &ev) == LCE_OK && S.stencil && S.sbw == 17);
+        CHECK(lce__fst_fourier_setup(&S, &fem, &m, 1, 0, &ev) == LCE_OK && S.stencil && S.sbw == 17);
         CHECK_MSG(ev == (pass < 2 ? 16 : 61), "measured blocks: %ld evaluations", ev);
         v = (double *)calloc(n3, sizeof(double)); r = (double *)calloc(n3, sizeof(double));
         z = (double *)calloc(n3, sizeof(double)); up = (double *)malloc(n3 * sizeof(double));
@@ -511,6 +511,86 @@ static void test_fourier_measured(void)
         }
         lce_fem_free(&fem);
     }
+}
+
+/* fourier_keep = 1 (lce.h 8.3b). On 12 x 10 x 9 Kuhn, each solve from its own noisy start: a
+   second stage with the same material keeps the blocks (16 evaluations fewer than measuring them
+   again, the same state bitwise); another material measures them again (as keep = 0, bitwise);
+   fourier_material = the first material keeps them while solving another (the same equilibrium,
+   1e-12). Resumes count as the uninterrupted run and give its state bitwise: a stage interrupted,
+   packed and unpacked into a fresh state, and a fresh state unpacked from the end of the first
+   stage that then solves the second (its blocks measured again, not counted). */
+static double keep_E;   /* the energy keep_solve ended at */
+static long keep_solve(lce_fem_t *fem, const lce_material_t *m, const lce_material_t *fm, int keep, lce_fem_static_t *S,
+                       uint64_t seed, long max_steps, lce_result want)
+{
+    lce_fem_solve_options_t so = lce_fem_solve_options_default();
+    lce_fem_static_options_t sp = lce_fem_static_options_default();
+    lce_fem_stats_t st;
+    long ev = -1;
+    if (seed) { memset(fem->u, 0, 3 * fem->nnodes * sizeof(double)); noise(fem, 0.03, seed); }
+    so.ftol = 1e-9; so.max_steps = max_steps;
+    sp.fourier_measured = 1; sp.fourier_keep = keep; sp.fourier_material = fm;
+    if (seed) lce_fem_static_reset(S);
+    CHECK_MSG(lce_fem_minimize(fem, m, &so, &sp, S, &st, &ev) == want, "fourier_keep: a solve returned otherwise");
+    keep_E = st.energy;
+    return ev;
+}
+
+static void test_fourier_keep(void)
+{
+    lce_fem_t fem;
+    lce_fem_mesh_options_t o = mesh(0.1, 0.1 * 10 / 12, 0.1, 12, 10, 9);
+    lce_material_t m1 = nhs(1.8), m2 = nhs(1.84);
+    lce_fem_static_t A, B, C;
+    long n3, e1, e2, e2f, e3, e3f, e4, e4f, ea, eb, n;
+    double *u2, *u3, *buf, E4, E4f;
+    o.split = LCE_FEM_SPLIT_KUHN;
+    lce_fem_create(&fem, &o);
+    n3 = 3 * fem.nnodes;
+    u2 = (double *)malloc(n3 * sizeof(double)); u3 = (double *)malloc(n3 * sizeof(double));
+    lce_fem_static_create(&A, &fem, NULL); lce_fem_static_create(&B, &fem, NULL);
+    e1 = keep_solve(&fem, &m1, NULL, 1, &A, 5, 20000, LCE_OK);
+    e2 = keep_solve(&fem, &m1, NULL, 1, &A, 6, 20000, LCE_OK);            /* kept */
+    memcpy(u2, fem.u, n3 * sizeof(double));
+    e2f = keep_solve(&fem, &m1, NULL, 0, &B, 6, 20000, LCE_OK);           /* measured afresh */
+    CHECK_MSG(e1 > 16 && e2 == e2f - 16 && memcmp(u2, fem.u, n3 * sizeof(double)) == 0,
+              "fourier_keep: kept %ld evaluations, measured again %ld (first %ld)", e2, e2f, e1);
+    e3 = keep_solve(&fem, &m2, NULL, 1, &A, 7, 20000, LCE_OK);            /* another material */
+    memcpy(u3, fem.u, n3 * sizeof(double));
+    e3f = keep_solve(&fem, &m2, NULL, 0, &B, 7, 20000, LCE_OK);
+    CHECK_MSG(e3 == e3f && memcmp(u3, fem.u, n3 * sizeof(double)) == 0, "fourier_keep: new material %ld, afresh %ld", e3, e3f);
+    e4 = keep_solve(&fem, &m2, &m1, 1, &A, 8, 20000, LCE_OK);             /* m1's blocks measured again, kept */
+    e4 = keep_solve(&fem, &m2, &m1, 1, &A, 8, 20000, LCE_OK);
+    E4 = keep_E;
+    e4f = keep_solve(&fem, &m2, NULL, 0, &B, 8, 20000, LCE_OK);
+    E4f = keep_E;
+    CHECK_MSG(e4 < e4f && fabs(E4 - E4f) <= 1e-12 * fabs(E4f), "fourier_material: %ld evaluations (own blocks %ld), E %.15g / %.15g",
+              e4, e4f, E4, E4f);
+    /* resume inside a stage: stage 1 (m1), then stage 2 interrupted after 5 evaluations */
+    e1 = keep_solve(&fem, &m1, NULL, 1, &A, 5, 20000, LCE_OK);
+    ea = keep_solve(&fem, &m1, NULL, 1, &A, 6, 5, LCE_ERR_NOCONV);
+    n = lce_fem_static_pack_size(&A, 1);
+    buf = (double *)malloc(n * sizeof(double));
+    lce_fem_static_pack(&A, 1, buf);
+    lce_fem_static_create(&C, &fem, NULL);
+    CHECK(lce_fem_static_unpack(&C, buf, n) == LCE_OK);
+    eb = keep_solve(&fem, &m1, NULL, 1, &C, 0, 20000, LCE_OK);
+    CHECK_MSG(ea + eb == e2 && memcmp(u2, fem.u, n3 * sizeof(double)) == 0, "fourier_keep, resumed in a stage: %ld + %ld, want %ld", ea, eb, e2);
+    free(buf); lce_fem_static_free(&C);
+    /* resume between stages: the state packed at the end of stage 1, unpacked, stage 2 */
+    e1 = keep_solve(&fem, &m1, NULL, 1, &A, 5, 20000, LCE_OK);
+    n = lce_fem_static_pack_size(&A, 1);
+    buf = (double *)malloc(n * sizeof(double));
+    lce_fem_static_pack(&A, 1, buf);
+    lce_fem_static_create(&C, &fem, NULL);
+    CHECK(lce_fem_static_unpack(&C, buf, n) == LCE_OK);
+    eb = keep_solve(&fem, &m1, NULL, 1, &C, 6, 20000, LCE_OK);
+    CHECK_MSG(eb == e2 && memcmp(u2, fem.u, n3 * sizeof(double)) == 0, "fourier_keep, resumed between stages: %ld, want %ld", eb, e2);
+    free(buf); lce_fem_static_free(&C);
+    lce_fem_static_free(&A); lce_fem_static_free(&B);
+    free(u2); free(u3);
+    lce_fem_free(&fem);
 }
 
 /* etol: the energy test stops a stage whose residual target is out of reach (ftol 1e-16), with
@@ -585,7 +665,7 @@ static void test_tangent(void)
         sp.precond = 5;
         if (pass == 3) sp.tangent_modes = 0;
         CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
-        if (ny > 1) CHECK(lce__fst_fourier_setup(&S, &fem, &m, 0, &ev) == LCE_OK);
+        if (ny > 1) CHECK(lce__fst_fourier_setup(&S, &fem, &m, 0, 0, &ev) == LCE_OK);
         CHECK(lce__fst_tangent_setup(&S, &fem, &m, &ev) == LCE_OK && S.ntan > 0);
         ncol = (5 + nx % 5) * 5 * 3 + 1;
         CHECK_MSG(ev <= ncol && ev > ncol - 3 * (5 + nx % 5), "tangent build: %ld evaluations (at most %ld)", ev, ncol);
@@ -689,7 +769,7 @@ static void test_tangent_modes(void)
         sp.precond = 5; sp.tangent_modes = pass == 4 ? 2 : 0;
         CHECK(lce_fem_static_create(&S, &fem, &sp) == LCE_OK);
         lce__fst_precond(&fem, &m, 0, S.dinv);   /* as lce_fem_minimize: the Fourier part masks clamped dofs by it */
-        CHECK(lce__fst_fourier_setup(&S, &fem, &m, 0, &ev) == LCE_OK);
+        CHECK(lce__fst_fourier_setup(&S, &fem, &m, 0, 0, &ev) == LCE_OK);
         ev = 0;
         CHECK(lce__fst_tangent_setup(&S, &fem, &m, &ev) == LCE_OK && S.ntan > 0);
         CHECK_MSG(S.ntanq == (pass == 4 ? 2 : nyy / 2 + 1), "tangent modes: %d (ny %d)", S.ntanq, nyy);
@@ -850,6 +930,7 @@ int main(void)
     test_resume_and_count(0);
     test_resume_and_count(1);
     test_fourier_measured();
+    test_fourier_keep();
     test_etol();
     test_tangent();
     test_tangent_modes();

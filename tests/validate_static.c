@@ -218,7 +218,7 @@ static void paper(void)
     if (lce_fem_static_create(&S, &fem, &sp) != LCE_OK) { printf("   skipped: no memory\n"); lce_fem_free(&fem); return; }
     t0 = now_s();
     lce__fst_precond(&fem, &m, 0, S.dinv);
-    { long ev0 = 0; lce__fst_fourier_setup(&S, &fem, &m, 0, &ev0); }
+    { long ev0 = 0; lce__fst_fourier_setup(&S, &fem, &m, 0, 0, &ev0); }
     tp = now_s() - t0;
     t0 = now_s();
     for (k = 0; k < 3; k++) lce__fst_fourier_apply(&S, &fem, fem.f, S.xt);
