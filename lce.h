@@ -150,9 +150,9 @@
 #define LCE_H
 
 #define LCE_VERSION_MAJOR 0
-#define LCE_VERSION_MINOR 11
+#define LCE_VERSION_MINOR 12
 #define LCE_VERSION_PATCH 0
-#define LCE_VERSION_STRING "0.11.0"
+#define LCE_VERSION_STRING "0.12.0"
 
 #include <stddef.h>
 #include <stdint.h>
