@@ -905,7 +905,8 @@ typedef struct lce_fem_static {
     double *g, *d, *S, *Y, *rho;    /* gradient -f, direction (or FIRE velocity), memory */
     double *dinv, *xt, *gt, *work;  /* preconditioner (not saved: rebuilt), work */
     double *part;                   /* the two-loop's partial dots, 2 per LCE__FST_CHUNK entries */
-    /* Fourier preconditioner (rebuilt at each call, not saved) */
+    /* Fourier preconditioner (rebuilt at each call, but the measured stencil that fourier_keep
+       keeps; not saved, the stencil's identity is) */
     int fourier;                    /* 1 when in use */
     double C[81];                   /* tangent dP/dF of the preconditioner's law, PSD-projected */
     double *stencil;                /* fourier_measured: the measured stencil (else NULL); kept

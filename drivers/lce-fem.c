@@ -714,10 +714,7 @@ static int stage_end_ckpt_due(const run *R)
    one of the slab one cell thick in y with the same nx, nz and spacings: around every node of a
    y-column lie that thin slab's tetrahedra, displaced alike, so the forces are its forces. The
    mirrored split alternates its cells along y, so there the thin slab is two cells thick (one
-   period of the split; ny even) and "uniform" means of period two cells. With ny odd (the paper's
-   151) the full slab has a seam where two cells of one parity meet: there the thin slab's solution
-   is a start, not the equilibrium, and measured it does not pay (ny = 5: the creased unloading
-   stages took 5560 evaluations with it, 4001 without), so that is an error. On such states (the NH
+   period of the split; ny even) and "uniform" means of period two cells. On such states (the NH
    crease under lambda_s along n0 = x: its creases run along y) a stage is a problem of nx nz nodes,
    not nx ny nz. So each stage first solves the thin slab from the y-mean of the state, at 1/ny of
    the cost per evaluation, and the state's mean is replaced by that solution while its variation
@@ -726,7 +723,10 @@ static int stage_end_ckpt_due(const run *R)
    the rest where it is not (the noise's variation along y, a crease that is not straight); it alone
    decides convergence. What the presolve cannot do is leave the y-uniform states: a y-uniform
    equilibrium that is unstable to variations along y stays, as it would in the full slab's solve
-   from an exactly y-uniform start (stability = 1 checks it). Measured: docs/VALIDATION.md,
+   from an exactly y-uniform start (stability = 1 checks it). On the mirrored split with ny odd (the
+   paper's 151) the full slab has a seam where two cells of one parity meet: there the thin slab's solution is a start,
+   not the equilibrium, and measured it does not pay (ny = 5: the creased unloading stages took 5560
+   evaluations with it, 4001 without), so that is an error. Measured: docs/VALIDATION.md,
    "presolve". */
 #define PRESOLVE_FTOL 0.1  /* the thin slab to ftol/10: the full slab then starts below ftol */
 
