@@ -2,14 +2,16 @@
    (a) a flat NH-spont slab at lambda_s = 2.2 from the reference state, (b) a creased slab (the
    2.45 stage from the 2.40 creased state), (c) the relaxed law R2 at f = 1 on a 2t x 2t x t
    slab from F = I with noise (long: make validate runs it with a budget), (a3) = (a) on the 3D mesh
-   of scenes/default.scene, (e) = (b) on that 3D mesh (b3). Prints: problem, solver, force evaluations, wall time, residual, E/V,
+   of scenes/default.scene, (e) = (b) on that 3D mesh (b3), (k) a ramp of ten noisy flat stages
+   (lambda_s 2.0 .. 2.18 on 30 x 15 x 31, Kuhn and mirrored) with the measured Fourier blocks
+   measured at every stage against kept for five (fourier_keep, lce-fem's fourier_every = 5). Prints: problem, solver, force evaluations, wall time, residual, E/V,
    ratios of evaluations and time to damped dynamics. Usage: bench_static [abcd] [solver ids]
    (ids: -1 damped, -2 fire, 0 lbfgs, 1 cg, 2 fire2, 3 newton, 4 lbfgs with the exact tangent
    preconditioner (precond = 5; in 3D on the y-invariant fields; its evaluations include the 76 that build it), 5 lbfgs-ty
    the same on every y-Fourier mode (TMODES = n: the first n, tangent_modes), 6 lbfgs-m with the measured Fourier
    blocks (fourier_measured; its evaluations include the 31-61 that measure them); env MEM, PRE, MAXSTEP, DTMAX set the
    static options, FM=1 the measured Fourier blocks for every static solver, DAMP and DTF the damping gamma and step factor c of damped dynamics and FIRE,
-   MON=n prints the residual every n iterations). Default: a, b, a3, b3. */
+   MON=n prints the residual every n iterations). Default: a, b, a3, b3, k. */
 #define _POSIX_C_SOURCE 200809L
 #define LCE_IMPLEMENTATION
 #include "lce.h"
@@ -153,7 +155,7 @@ static void problem(const char *name, lce_fem_mesh_options_t o, const lce_materi
 int main(int argc, char **argv)
 {
     int a;
-    const char *which = argc > 1 ? argv[1] : "abde";
+    const char *which = argc > 1 ? argv[1] : "abdek";
     if (argc > 2) { nsolvers = 0; user_solvers = 1; for (a = 2; a < argc && a < 10; a++) solvers[nsolvers++] = atoi(argv[a]); }
     printf("static equilibrium: force evaluations (line-search trials and Hessian products included) and wall time\n"
            "to the residual max|f|/(mu hbar^2) < ftol; ratios are damped dynamics / solver. Solvers: damped and fire\n"
@@ -216,6 +218,63 @@ int main(int argc, char **argv)
         set_solvers(5, crease3_solvers);
         problem("(b3) creased 30x15x31", o, &m, fem.u, 1e-8, 400000);
         lce_fem_free(&fem);
+    }
+    if (strchr(which, 'k')) {
+        /* ten flat stages, each from the last stage's state plus noise 0.03 h, blocks measured at
+           every stage (keep 0) or at stages 1 and 6 and kept between (keep 1, fourier_material =
+           the material of that stage): evaluations and time of the ten, and the largest |dE/E|
+           of a stage against the first route */
+        int split;
+        for (split = 0; split < 2; split++) {
+            lce_fem_mesh_options_t o = mesh(0.1, 0.05, 0.1, 30, 15, 31);
+            lce_fem_t fem;
+            double E0[10], dE = 0, *u0;
+            int keep, sgi;
+            o.split = split ? LCE_FEM_SPLIT_MIRRORED : LCE_FEM_SPLIT_KUHN;
+            lce_fem_create(&fem, &o);
+            u0 = (double *)malloc(3 * fem.nnodes * sizeof(double));
+            memcpy(u0, fem.u, 3 * fem.nnodes * sizeof(double));
+            for (keep = 0; keep < 2; keep++) {
+                lce_fem_solve_options_t so = lce_fem_solve_options_default();
+                lce_fem_static_options_t sp = lce_fem_static_options_default();
+                lce_fem_static_t S;
+                lce_material_t m = lce_material_default(LCE_LAW_NH_SPONT), fm;
+                lce_fem_stats_t st;
+                run_t R;
+                double t0 = now_s();
+                m.bulk = 100;
+                memcpy(fem.u, u0, 3 * fem.nnodes * sizeof(double));
+                sp.fourier_measured = 1; sp.fourier_keep = keep; sp.fourier_material = keep ? &fm : NULL;
+                so.ftol = 1e-8; so.max_steps = 20000;
+                lce_fem_static_create(&S, &fem, &sp);
+                R.evals = 0; R.r = LCE_OK;
+                for (sgi = 0; sgi < 10; sgi++) {
+                    lce_rng_t rng;
+                    long ev = 0;
+                    lce_result r;
+                    m.lambda_s = 2.0 + 0.02 * sgi;
+                    if (sgi % 5 == 0) fm = m;
+                    lce_rng_seed(&rng, 40 + (uint64_t)sgi);
+                    lce_fem_perturb(&fem, 0.03 * fem.h[2], &rng);
+                    lce_fem_solver_reset(&fem);
+                    lce_fem_static_reset(&S);
+                    r = lce_fem_minimize(&fem, &m, &so, &sp, &S, &st, &ev);
+                    if (r != LCE_OK) R.r = r;
+                    R.evals += ev;
+                    if (keep) dE = fmax(dE, fabs(st.energy - E0[sgi]) / fabs(E0[sgi]));
+                    else E0[sgi] = st.energy;
+                }
+                R.sec = now_s() - t0;
+                R.fres = st.fres;
+                R.EV = st.energy / (fem.L[0] * fem.L[1] * fem.L[2]);
+                lce_fem_static_free(&S);
+                printf("%-28s %-7s %9ld %9.2f %10.2e %18.12f  %s\n", split ? "(k) 10 flat, mirrored" : "(k) 10 flat, kuhn",
+                       keep ? "kept5" : "each", R.evals, R.sec, R.fres, R.EV, R.r == LCE_OK ? "" : lce_result_string(R.r));
+                if (keep) printf("%-28s largest |dE/E| of a stage against measuring at each: %.1e\n", "", dE);
+            }
+            free(u0);
+            lce_fem_free(&fem);
+        }
     }
     if (strchr(which, 'c')) {
         /* the relaxed law (the smooth law of the shipped table, variational) at f = 1, 2t x 2t x t,
