@@ -215,7 +215,8 @@ static void test_fourier_every(void)
 {
     const char *sc = "Lx = 0.1\nLz = 0.1\nnx = 20\nnz = 15\nlaw = nh-spont\nprogress = 0\nsplit = kuhn\nny = 3\nLy = 0.015\n"
                      "ramp = lambda_s\nramp_from = 2.3\nramp_to = 2.8\nramp_step = 0.1\nunload = 1\nunload_to = 2.3\n"
-                     "noise = 0.03\nprecond = auto\nfourier = measured\ntangent_modes = 0\nftol = 1e-8\nheight = 0\nsvg = 0\n";
+                     "noise = 0.03\nprecond = auto\nfourier = measured\ntangent_modes = 0\nftol = 1e-8\nheight = 0\nsvg = 0\n"
+                     "log_every = 1\n";   /* the stop is checked at every iteration: it lands where asked */
     char text[2048];
     double epv[2][16], amp[2][16];
     long ev[2][16], tot[2] = {0, 0};
@@ -233,11 +234,12 @@ static void test_fourier_every(void)
         CHECK_MSG(fabs(epv[1][q] - epv[0][q]) <= 1e-10 * epv[0][q] && fabs(amp[1][q] - amp[0][q]) <= 1e-6,
                   "fourier_every 3: stage %d E/V %.12e amp %.6f, every stage %.12e %.6f", q + 1, epv[1][q], amp[1][q], epv[0][q], amp[0][q]);
     CHECK_MSG(tot[1] < tot[0], "fourier_every 3: %ld evaluations, every stage %ld", tot[1], tot[0]);
-    /* stop inside stage 3: after the evaluations of stages 1 and 2 and a few more */
-    snprintf(text, sizeof text, "%sout = fe2\nfourier_every = 3\nstop_after = %ld\n", sc, ev[1][0] + ev[1][1] + 3);
+    /* stop inside stage 3 (its blocks kept from stage 1): 5 evaluations into it */
+    snprintf(text, sizeof text, "%sout = fe2\nfourier_every = 3\nstop_after = %ld\n", sc, ev[1][0] + ev[1][1] + 5);
     drv_put("fe.scene", text, -1);
     rc = drv_run("$B/lce-fem fe.scene");
     CHECK_MSG(rc == 130, "fourier_every, interrupted: exit %d, want 130", rc);
+    CHECK_MSG(drv_has("fe2.log", "# interrupted at stage 3 "), "fourier_every: not interrupted in stage 3");
     snprintf(text, sizeof text, "%sout = fe2\nfourier_every = 3\n", sc);
     drv_put("fe.scene", text, -1);
     rc = drv_run("$B/lce-fem -r fe.scene");
