@@ -724,10 +724,10 @@ static int stage_end_ckpt_due(const run *R)
    decides convergence. What the presolve cannot do is leave the y-uniform states: a y-uniform
    equilibrium that is unstable to variations along y stays, as it would in the full slab's solve
    from an exactly y-uniform start (stability = 1 checks it). On the mirrored split with ny odd (the
-   paper's 151) the full slab has a seam where two cells of one parity meet: there the thin slab's solution is a start,
-   not the equilibrium, and measured it does not pay (ny = 5: the creased unloading stages took 5560
-   evaluations with it, 4001 without), so that is an error. Measured: docs/VALIDATION.md,
-   "presolve". */
+   paper's 151) the full slab has a seam where two cells of one parity meet: there the thin slab's
+   solution is a start, not the equilibrium, and measured it does not pay (ny = 5: the creased
+   unloading stages took 5560 evaluations with it, 4001 without), so that is an error. Measured:
+   docs/VALIDATION.md, "presolve". */
 #define PRESOLVE_FTOL 0.1  /* the thin slab to ftol/10: the full slab then starts below ftol */
 
 static int presolve_monitor(void *ctx, lce_fem_t *fem, const lce_fem_stats_t *st)

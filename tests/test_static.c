@@ -537,14 +537,25 @@ static long keep_solve(lce_fem_t *fem, const lce_material_t *m, const lce_materi
     return ev;
 }
 
+/* a resume: A packed with its memory and unpacked into C, created fresh */
+static void pack_into_fresh(const lce_fem_t *fem, const lce_fem_static_t *A, lce_fem_static_t *C)
+{
+    long n = lce_fem_static_pack_size(A, 1);
+    double *buf = (double *)malloc(n * sizeof(double));
+    lce_fem_static_pack(A, 1, buf);
+    lce_fem_static_create(C, fem, NULL);
+    CHECK(lce_fem_static_unpack(C, buf, n) == LCE_OK);
+    free(buf);
+}
+
 static void test_fourier_keep(void)
 {
     lce_fem_t fem;
     lce_fem_mesh_options_t o = mesh(0.1, 0.1 * 10 / 12, 0.1, 12, 10, 9);
     lce_material_t m1 = nhs(1.8), m2 = nhs(1.84);
     lce_fem_static_t A, B, C;
-    long n3, e1, e2, e2f, e3, e3f, e4, e4f, ea, eb, n;
-    double *u2, *u3, *buf, E4, E4f;
+    long n3, e1, e2, e2f, e3, e3f, e4, e4f, ea, eb;
+    double *u2, *u3, E4, E4f;
     o.split = LCE_FEM_SPLIT_KUHN;
     lce_fem_create(&fem, &o);
     n3 = 3 * fem.nnodes;
@@ -570,24 +581,16 @@ static void test_fourier_keep(void)
     /* resume inside a stage: stage 1 (m1), then stage 2 interrupted after 5 evaluations */
     e1 = keep_solve(&fem, &m1, NULL, 1, &A, 5, 20000, LCE_OK);
     ea = keep_solve(&fem, &m1, NULL, 1, &A, 6, 5, LCE_ERR_NOCONV);
-    n = lce_fem_static_pack_size(&A, 1);
-    buf = (double *)malloc(n * sizeof(double));
-    lce_fem_static_pack(&A, 1, buf);
-    lce_fem_static_create(&C, &fem, NULL);
-    CHECK(lce_fem_static_unpack(&C, buf, n) == LCE_OK);
+    pack_into_fresh(&fem, &A, &C);
     eb = keep_solve(&fem, &m1, NULL, 1, &C, 0, 20000, LCE_OK);
     CHECK_MSG(ea + eb == e2 && memcmp(u2, fem.u, n3 * sizeof(double)) == 0, "fourier_keep, resumed in a stage: %ld + %ld, want %ld", ea, eb, e2);
-    free(buf); lce_fem_static_free(&C);
+    lce_fem_static_free(&C);
     /* resume between stages: the state packed at the end of stage 1, unpacked, stage 2 */
     e1 = keep_solve(&fem, &m1, NULL, 1, &A, 5, 20000, LCE_OK);
-    n = lce_fem_static_pack_size(&A, 1);
-    buf = (double *)malloc(n * sizeof(double));
-    lce_fem_static_pack(&A, 1, buf);
-    lce_fem_static_create(&C, &fem, NULL);
-    CHECK(lce_fem_static_unpack(&C, buf, n) == LCE_OK);
+    pack_into_fresh(&fem, &A, &C);
     eb = keep_solve(&fem, &m1, NULL, 1, &C, 6, 20000, LCE_OK);
     CHECK_MSG(eb == e2 && memcmp(u2, fem.u, n3 * sizeof(double)) == 0, "fourier_keep, resumed between stages: %ld, want %ld", eb, e2);
-    free(buf); lce_fem_static_free(&C);
+    lce_fem_static_free(&C);
     lce_fem_static_free(&A); lce_fem_static_free(&B);
     free(u2); free(u3);
     lce_fem_free(&fem);
