@@ -115,14 +115,9 @@ static void test_precond_auto(void)
     }
 }
 
-/* presolve = y-mean on a 3D Kuhn slab whose fifth stage nucleates a crease along y: every stage
-   has the E/V and amplitude of the run without it, the presolve is logged on every stage, the
-   unloading stages (no noise, the state uniform along y) start converged on the full slab (one
-   evaluation, against 130-160 without), an interrupted run resumed gives the same summary, and
-   the keys that would have no effect are errors. On the mirrored split (the thin slab two cells
-   thick, ny = 4; creased from the fourth stage): the same E/V, and the unloading stages take less
-   than half the evaluations (282 against 3687 when written) */
-static int presolve_log(const char *name, double *epv, double *amp, long *ev, int *npre)
+/* a log's stage lines (at most 16): E/V, amplitude and evaluations of each, *npre of them with a
+   presolve; returns how many */
+static int stage_lines(const char *name, double *epv, double *amp, long *ev, int *npre)
 {
     char line[1024];
     FILE *fp;
@@ -142,6 +137,13 @@ static int presolve_log(const char *name, double *epv, double *amp, long *ev, in
     return n;
 }
 
+/* presolve = y-mean on a 3D Kuhn slab whose fifth stage nucleates a crease along y: every stage
+   has the E/V and amplitude of the run without it, the presolve is logged on every stage, the
+   unloading stages (no noise, the state uniform along y) start converged on the full slab (one
+   evaluation, against 130-160 without), an interrupted run resumed gives the same summary, and
+   the keys that would have no effect are errors. On the mirrored split (the thin slab two cells
+   thick, ny = 4; creased from the fourth stage): the same E/V, and the unloading stages take less
+   than half the evaluations (282 against 3687 when written) */
 static void test_presolve(void)
 {
     const char *sc = "Lx = 0.1\nLz = 0.1\nnx = 20\nnz = 15\nlaw = nh-spont\nprogress = 0\n"
@@ -159,7 +161,7 @@ static void test_presolve(void)
             rc = drv_run("$B/lce-fem y.scene");
             CHECK_MSG(rc == 0 && !drv_sanitizer(), "presolve %d %d: exit %d", m, k, rc);
             snprintf(name, sizeof name, "y%d%d.log", m, k);
-            nst[k] = presolve_log(name, epv[k], amp[k], ev[k], &npre[k]);
+            nst[k] = stage_lines(name, epv[k], amp[k], ev[k], &npre[k]);
         }
         CHECK_MSG(nst[0] == 11 && nst[1] == 11, "presolve %d: %d and %d stage lines, want 11", m, nst[0], nst[1]);
         CHECK_MSG(npre[0] == 0 && npre[1] == 11, "presolve %d: logged on %d and %d stages, want 0 and 11", m, npre[0], npre[1]);
@@ -183,8 +185,8 @@ static void test_presolve(void)
         drv_put("y.scene", text, -1);
         rc = drv_run("$B/lce-fem y.scene");
         CHECK_MSG(rc == 0 && !drv_sanitizer(), "noise_each_stage = flat: exit %d", rc);
-        n2 = presolve_log("y3.log", e2, a2, v2, &p2);
-        CHECK_MSG(n2 == 11 && presolve_log("y00.log", epv[0], amp[0], ev[0], &npre[0]) == 11, "noise_each_stage = flat: %d stage lines", n2);
+        n2 = stage_lines("y3.log", e2, a2, v2, &p2);
+        CHECK_MSG(n2 == 11 && stage_lines("y00.log", epv[0], amp[0], ev[0], &npre[0]) == 11, "noise_each_stage = flat: %d stage lines", n2);
         for (q = 0; q < 11 && q < n2; q++)
             CHECK_MSG(fabs(e2[q] - epv[0][q]) <= 1e-10 * epv[0][q], "noise_each_stage = flat: stage %d E/V %.12e, noisy %.12e", q + 1, e2[q], epv[0][q]);
         CHECK_MSG(n2 > 5 && v2[5] == 1 && a2[5] > 0.3, "noise_each_stage = flat: creased stage 6 took %ld evaluations", n2 > 5 ? v2[5] : -1);
@@ -226,7 +228,7 @@ static void test_fourier_every(void)
         drv_put("fe.scene", text, -1);
         rc = drv_run("$B/lce-fem fe.scene");
         CHECK_MSG(rc == 0 && !drv_sanitizer(), "fourier_every %d: exit %d", k ? 3 : 1, rc);
-        nst[k] = presolve_log(k ? "fe1.log" : "fe0.log", epv[k], amp[k], ev[k], &npre);
+        nst[k] = stage_lines(k ? "fe1.log" : "fe0.log", epv[k], amp[k], ev[k], &npre);
         for (q = 0; q < nst[k]; q++) tot[k] += ev[k][q];
     }
     CHECK_MSG(nst[0] == 11 && nst[1] == 11, "fourier_every: %d and %d stage lines, want 11", nst[0], nst[1]);
